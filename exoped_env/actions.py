@@ -67,6 +67,8 @@ class ActionMap:
         high = np.array([self.step_length[1], self.clearance[1], self.step_time[1]])
         object.__setattr__(self, "_low", low)
         object.__setattr__(self, "_high", high)
+        object.__setattr__(self, "_low_list", low.tolist())  # for the per-tick map
+        object.__setattr__(self, "_high_list", high.tolist())
 
     @property
     def low(self) -> np.ndarray:
@@ -87,13 +89,19 @@ class ActionMap:
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (3,):
             raise ValueError(f"action must have 3 entries (Ls, Hs, ts), got shape {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        clipped = bool((a < -1.0).any() or (a > 1.0).any())
-        values = self.to_values(np.clip(a, -1.0, 1.0))
-        # Round-off may push the ends a hair past the range; min/max keep them inside.
-        values = np.minimum(np.maximum(values, self._low), self._high)
-        return MappedAction(GaitParams(*values.tolist()), clipped)
+        values = a.tolist()
+        if not all(math.isfinite(v) for v in values):
+            raise ValueError(f"action must be finite, got {values}")
+        clipped = False
+        for i, (v, low, high) in enumerate(
+            zip(values, self._low_list, self._high_list, strict=True)
+        ):
+            if v < -1.0 or v > 1.0:
+                clipped = True
+                v = -1.0 if v < -1.0 else 1.0
+            # the map of to_values; round-off may push the ends a hair past the range
+            values[i] = min(max(low + 0.5 * (v + 1.0) * (high - low), low), high)
+        return MappedAction(GaitParams(*values), clipped)
 
     def to_values(self, action: np.ndarray) -> np.ndarray:
         """Vectorised map of actions ``(..., 3)`` in [-1, 1] to parameter values ``(..., 3)``."""

@@ -78,6 +78,7 @@ __all__ = [
     "copper_loss",
     "electrical_power",
     "motor_current",
+    "power_from_current",
     "torque_limits",
 ]
 
@@ -228,7 +229,7 @@ def _motor_torque(
     """Motor torque (N m) that gives joint_torque: the gear loses power in either direction."""
     eta = drive.gear_efficiency
     driving = joint_torque * joint_velocity >= 0.0  # the motor delivers power (or holds)
-    return np.where(driving, joint_torque / eta, joint_torque * eta) / drive.gear_ratio
+    return joint_torque * np.where(driving, 1.0 / (eta * drive.gear_ratio), eta / drive.gear_ratio)
 
 
 def motor_current(
@@ -274,9 +275,21 @@ def electrical_power(
     drive = DriveParams() if drive is None else drive
     vel = np.asarray(joint_velocity, dtype=np.float64)
     current = motor_current(joint_torque, vel, drive)
+    return power_from_current(current, vel, drive)
+
+
+def power_from_current(
+    current: NDArray[np.float64], joint_velocity: NDArray[np.float64], drive: DriveParams
+) -> NDArray[np.float64]:
+    """Electrical power (W, signed) from the motor currents of motor_current: see electrical_power.
+
+    P = R I^2 + k_t I omega_motor = I (R I + k_t ratio joint_velocity).
+    """
     motor = drive.motor
-    back_emf_power = motor.torque_constant * current * (drive.gear_ratio * vel)
-    return motor.terminal_resistance * current**2 + back_emf_power
+    return current * (
+        motor.terminal_resistance * current
+        + (motor.torque_constant * drive.gear_ratio) * joint_velocity
+    )
 
 
 def _joint_array(name: str, value: ArrayLike, n: int, unit: str, positive: bool) -> list[float]:
@@ -553,10 +566,9 @@ class TickPID:
         ``torque`` is what the actuators produced at those steps (for the anti-windup).
         """
         err = ref - qpos
-        upper = torque >= self._at_limit
-        lower = torque <= -self._at_limit
-        windup = (upper & (err > 0.0)) | (lower & (err < 0.0))
-        integral = self._integral + np.where(windup, 0.0, err).sum(axis=0) * self.dt
-        np.clip(integral, -self._bound, self._bound, out=integral)
-        self._integral = integral
-        self.saturated = (upper | lower).any(axis=0)
+        at_limit = np.abs(torque) >= self._at_limit
+        # saturated in the direction of the error: torque and error of the same sign
+        err[at_limit & (torque * err > 0.0)] = 0.0
+        integral = self._integral + err.sum(axis=0) * self.dt
+        self._integral = np.minimum(np.maximum(integral, -self._bound), self._bound)
+        self.saturated = at_limit.any(axis=0)

@@ -19,7 +19,7 @@ Plain numpy: a robot controller can import this module as it is.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, fields
+from dataclasses import dataclass
 from typing import Literal, NamedTuple
 
 import numpy as np
@@ -48,6 +48,7 @@ PARAM_RANGES: dict[str, tuple[float, float]] = {
     "step_time": (0.1, 10.0),  # s, ts
 }
 _UNITS = {"step_length": "m", "clearance": "m", "step_time": "s"}
+_CHECKS = tuple((name, PARAM_RANGES[name], _UNITS[name]) for name in PARAM_RANGES)
 
 _TIME_EPS = 1e-9  # s: a sample this close to a stride's end is at the end
 DEFAULT_MIN_REMAINING = 0.2  # s; shortest time left to a stride's end after a cut of step_time
@@ -74,19 +75,17 @@ class GaitParams:
     step_time: float
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            value = getattr(self, f.name)
-            low, high = PARAM_RANGES[f.name]
-            unit = _UNITS[f.name]
+        for name, (low, high), unit in _CHECKS:
+            value = getattr(self, name)
             try:
                 number = float(value)
             except (TypeError, ValueError):
                 raise ValueError(
-                    f"{f.name} must be a number in [{low}, {high}] {unit}, got {value!r}"
+                    f"{name} must be a number in [{low}, {high}] {unit}, got {value!r}"
                 ) from None
-            if not (math.isfinite(number) and low <= number <= high):
-                raise ValueError(f"{f.name} must be in [{low}, {high}] {unit}, got {value!r}")
-            object.__setattr__(self, f.name, number)
+            if not low <= number <= high:  # False for NaN too
+                raise ValueError(f"{name} must be in [{low}, {high}] {unit}, got {value!r}")
+            object.__setattr__(self, name, number)
 
 
 class GaitSample(NamedTuple):
@@ -175,6 +174,7 @@ class GaitGenerator:
         self.leg_length = self.thigh + self.shank
         self.peak_mode: PeakMode = peak_mode
         self.min_remaining = float(min_remaining)
+        self._counts_cache = np.zeros(0)
         self.reset()
 
     # ------------------------------------------------------------------ state
@@ -198,7 +198,7 @@ class GaitGenerator:
         self._k = np.zeros(3)
         self._peaked = np.zeros(3, dtype=bool)
         self._unreachable = False
-        self._last_y_targets: np.ndarray | None = None
+        self._last_y_targets: tuple[float, ...] | None = None
 
     @property
     def time(self) -> float:
@@ -238,14 +238,14 @@ class GaitGenerator:
         self, position: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """Joints (n, 4), IK clamped and excess (n, 2) for positions (n, 6), eq. (2-3)."""
-        legs = kinematics.inverse(
-            position[:, [2, 4]] - position[:, [0, 0]],
-            position[:, [3, 5]] - position[:, [1, 1]],
+        hip, knee, clamped, excess = kinematics._inverse(
+            position[:, 2::2] - position[:, 0:1],  # right, left ankle x minus hip x
+            position[:, 3::2] - position[:, 1:2],  # and their y minus hip y
             self.thigh,
             self.shank,
         )
-        joints = np.stack([legs.hip[:, 0], legs.knee[:, 0], legs.hip[:, 1], legs.knee[:, 1]], -1)
-        return joints, np.asarray(legs.clamped), np.asarray(legs.excess)
+        joints = np.stack([hip, knee], -1).reshape(-1, 4)  # hip_r, knee_r, hip_l, knee_l
+        return joints, clamped, excess
 
     # ------------------------------------------------------------------ planning
     def step(self, dt: float, params: GaitParams) -> GaitSample:
@@ -266,14 +266,15 @@ class GaitGenerator:
         if not isinstance(params, GaitParams):
             raise ValueError(f"params must be a GaitParams, got {type(params).__name__}")
 
-        times = self._time + dt * np.arange(1, n + 1)
+        times = self._time + dt * self._counts(n)
         states = np.empty((n, 6, 3))
+        # per-sample flags and labels, filled stride segment by stride segment
         swing = np.empty(n, dtype=np.int8)
         stride = np.empty(n, dtype=np.int64)
         phase = np.empty(n)
-        t_clamped = np.zeros(n, dtype=bool)
-        locked = np.zeros(n, dtype=bool)
-        unreachable = np.zeros(n, dtype=bool)
+        t_clamped = np.empty(n, dtype=bool)
+        locked = np.empty(n, dtype=bool)
+        unreachable = np.empty(n, dtype=bool)
         previous_acc = self._state[:, 2].copy()
 
         i = 0
@@ -288,20 +289,25 @@ class GaitGenerator:
                 k[_Y] = self._peak_weights(y_peak, y_final, t_end)
             # Samples within _TIME_EPS of t_end belong to (and end) this stride, so that
             # round-off in the caller's clock never stretches a stride by a step.
-            j = i + int(np.searchsorted(times[i:], t_end + _TIME_EPS, side="right"))
+            if times[-1] <= t_end + _TIME_EPS:
+                j = n
+            else:
+                j = i + int(np.searchsorted(times[i:], t_end + _TIME_EPS, side="right"))
             if j > i:
-                remaining = t_end - self._time
-                offsets = (times[i:j] - self._time)[:, None]
                 # Theorems 1 and 2 for all six coordinates in one call (inputs validated at
                 # the edges: GaitParams, dt and n)
-                states[i:j] = planner._trajectory(self._state, target, k, remaining, offsets)
+                segment = planner._trajectory_shared_time(
+                    self._state, target, k, t_end - self._time, times[i:j] - self._time
+                )
+                states[i:j] = segment
                 swing[i:j] = self._swing
                 stride[i:j] = self._stride
-                phase[i:j] = (times[i:j] - self._t0) / (t_end - self._t0)
+                phase[i:j] = (times[i:j] - self._t0) * (1.0 / (t_end - self._t0))
                 t_clamped[i:j] = clamped
                 locked[i:j] = self._lock is not None
                 unreachable[i:j] = self._unreachable
-                self._mark_peaks(states[i:j, _Y, 1])
+                # once a y trajectory has started to descend, its peak is behind it: keep k
+                self._peaked |= segment[:, 1::2, 1].min(axis=0) < 0.0
             if j < n or times[j - 1] >= t_end - _TIME_EPS:
                 # The stride ends inside this window: land on the targets, alternate legs.
                 self._state[:] = target
@@ -318,7 +324,10 @@ class GaitGenerator:
 
         position = states[..., 0]
         acceleration = states[..., 2]
-        jerk = np.diff(acceleration, axis=0, prepend=previous_acc[None]) / dt
+        jerk = np.empty((n, 6))
+        jerk[0] = acceleration[0] - previous_acc
+        np.subtract(acceleration[1:], acceleration[:-1], out=jerk[1:])
+        jerk *= 1.0 / dt
         joints, ik_clamped, ik_excess = self._inverse_kinematics(position)
         return GaitSample(
             time=times,
@@ -337,6 +346,12 @@ class GaitGenerator:
             clearance_unreachable=unreachable,
         )
 
+    def _counts(self, n: int) -> np.ndarray:
+        """1, 2, ..., n as floats (cached: the env asks for the same n every tick)."""
+        if self._counts_cache.shape[0] != n:
+            self._counts_cache = np.arange(1.0, n + 1.0)
+        return self._counts_cache
+
     # ------------------------------------------------------------------ boundary conditions
     def _stride_end(self, params: GaitParams) -> tuple[float, bool]:
         """t_f = t0 + ts, unless that is within ``min_remaining`` of now (then clamped)."""
@@ -354,19 +369,22 @@ class GaitGenerator:
         Returns the final state of the six coordinates ``(6, 3)`` (all at rest) and the
         y peaks and y finals ``(3,)`` of hip, right ankle, left ankle.
         """
-        ls, leg = params.step_length, self.leg_length
-        swing_row = _RIGHT_ANKLE if self._swing == RIGHT else _LEFT_ANKLE
-        x_final = np.full(3, self._stance_x0)
-        x_final[_HIP] += 0.25 * ls
-        x_final[swing_row] += 0.5 * ls
-        y_peak = np.zeros(3)
-        y_final = np.zeros(3)
-        y_peak[_HIP] = leg
-        y_final[_HIP] = leg - hip_drop(ls, leg)
-        y_peak[swing_row] = params.clearance
+        ls, leg, stance = params.step_length, self.leg_length, self._stance_x0
+        right_swings = self._swing == RIGHT
+        hip_final = leg - hip_drop(ls, leg)
+        swing_x, stance_x = stance + 0.5 * ls, stance
         target = np.zeros((6, 3))
-        target[_X, 0] = x_final
-        target[_Y, 0] = y_final
+        target[:, 0] = (
+            stance + 0.25 * ls,  # hip x
+            hip_final,  # hip y
+            swing_x if right_swings else stance_x,  # right ankle x
+            0.0,
+            stance_x if right_swings else swing_x,  # left ankle x
+            0.0,
+        )
+        clearance = params.clearance
+        y_peak = np.array((leg, clearance, 0.0) if right_swings else (leg, 0.0, clearance))
+        y_final = np.array((hip_final, 0.0, 0.0))
         return target, y_peak, y_final
 
     def _peak_weights(self, y_peak: np.ndarray, y_final: np.ndarray, t_end: float) -> np.ndarray:
@@ -374,22 +392,27 @@ class GaitGenerator:
         if self.peak_mode == "paper":
             self._k = planner.peak_weight(t_end - self._t0, self._y0, y_peak, y_final, "paper")
             return self._k
-        targets = np.concatenate([y_peak, y_final, [t_end]])
-        if self._last_y_targets is not None and np.array_equal(targets, self._last_y_targets):
+        targets = (*y_peak.tolist(), *y_final.tolist(), t_end)
+        if targets == self._last_y_targets:
             return self._k
         self._last_y_targets = targets
         replan = ~self._peaked
-        if replan.any():
-            solved = planner.peak_weight_from_state(
-                self._state[_Y][replan], y_peak[replan], y_final[replan], t_end - self._time
+        if replan.all():
+            k, reachable = planner._peak_weight(
+                self._state[_Y], y_peak, y_final, np.float64(t_end - self._time)
             )
-            self._k[replan] = solved.k
-            swing_row = _RIGHT_ANKLE if self._swing == RIGHT else _LEFT_ANKLE
-            if replan[swing_row]:
-                idx = int(np.count_nonzero(replan[:swing_row]))
-                self._unreachable = not bool(np.asarray(solved.reachable)[idx])
+            self._k = k
+        elif replan.any():
+            k, reachable = planner._peak_weight(
+                self._state[_Y][replan],
+                y_peak[replan],
+                y_final[replan],
+                np.float64(t_end - self._time),
+            )
+            self._k[replan] = k
+        else:
+            return self._k
+        swing_row = _RIGHT_ANKLE if self._swing == RIGHT else _LEFT_ANKLE
+        if replan[swing_row]:
+            self._unreachable = not bool(reachable[int(np.count_nonzero(replan[:swing_row]))])
         return self._k
-
-    def _mark_peaks(self, y_velocity: np.ndarray) -> None:
-        """Once a y trajectory has started to descend, its peak is behind it: keep its k."""
-        self._peaked |= (y_velocity < 0.0).any(axis=0)

@@ -166,6 +166,18 @@ def inverse(
     ya = _finite("y", y)
     lt = _length("thigh", thigh)
     ls = _length("shank", shank)
+    hip, knee, clamped, excess = _inverse(xa, ya, lt, ls, tol)
+    return LegAngles(hip[()], knee[()], clamped[()], excess[()])
+
+
+def _inverse(
+    xa: NDArray[np.float64],
+    ya: NDArray[np.float64],
+    lt: float | NDArray[np.float64],
+    ls: float | NDArray[np.float64],
+    tol: float = FULL_EXTENSION_TOL,
+) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]]:
+    """:func:`inverse` without input checks, for callers whose inputs are finite arrays."""
     reach = lt + ls  # m, full extension
     inner = abs(lt - ls)  # m, fully folded
 
@@ -195,7 +207,7 @@ def inverse(
 
     hip = ray + alpha  # in [-pi, 2 pi]; -pi when atan2 rounds to it for tiny x < 0
     hip = np.where(hip > np.pi, hip - _TWO_PI, np.where(hip == -np.pi, np.pi, hip))
-    return LegAngles(hip[()], (-flexion)[()], clamped[()], excess[()])
+    return hip, -flexion, clamped, excess
 
 
 def jacobian(

@@ -676,6 +676,19 @@ def build_spec(
             servo_gains=servo_gains,
         )
 
+    # What the PID and the logs read at every physics step (sensors are evaluated before
+    # the step integrates: the state the actuators acted on). Joint positions, then joint
+    # velocities, then actuator forces, each in JOINT_NAMES order.
+    for kind, sensor_type, objtype in (
+        ("pos", mujoco.mjtSensor.mjSENS_JOINTPOS, mujoco.mjtObj.mjOBJ_JOINT),
+        ("vel", mujoco.mjtSensor.mjSENS_JOINTVEL, mujoco.mjtObj.mjOBJ_JOINT),
+        ("torque", mujoco.mjtSensor.mjSENS_ACTUATORFRC, mujoco.mjtObj.mjOBJ_ACTUATOR),
+    ):
+        for joint in JOINT_NAMES:
+            spec.add_sensor(
+                name=f"{joint}_{kind}", type=sensor_type, objtype=objtype, objname=joint
+            )
+
     for i in range(n_obstacles):
         obstacle = world.add_body(
             name=f"obstacle_{i}", mocap=True, pos=[_OBSTACLE_PARK_X, 0.0, -obstacle_max_height]
@@ -704,6 +717,12 @@ def _ids(model: mujoco.MjModel, objtype: mujoco.mjtObj, names: list[str]) -> NDA
     if missing:
         raise ValueError(f"model has no {objtype.name} named {missing}")
     return _frozen(ids, np.intp)
+
+
+def _sensor_columns(model: mujoco.MjModel, names: list[str]) -> NDArray[np.intp]:
+    """Columns of data.sensordata of the named one-value sensors."""
+    sensors = _ids(model, mujoco.mjtObj.mjOBJ_SENSOR, names)
+    return _frozen(model.sensor_adr[sensors], np.intp)
 
 
 def _frozen(values: ArrayLike, dtype: type = np.float64) -> NDArray:
@@ -743,6 +762,9 @@ class ModelIndex:
     heel_sites: NDArray[np.intp]  # (2,) back end of the sole, on its underside
     ball_sites: NDArray[np.intp]  # (2,) front end of the rigid sole (metatarsal heads)
     toe_sites: NDArray[np.intp]  # (2,) tip of the toes, at sole level
+    joint_position_sensors: NDArray[np.intp]  # (4,) columns of data.sensordata, rad
+    joint_velocity_sensors: NDArray[np.intp]  # (4,) rad/s
+    torque_sensors: NDArray[np.intp]  # (4,) actuator forces, N m
     thigh_length: float  # m, read from the compiled model
     shank_length: float  # m
     ankle_height: float  # m: world z of the ankle when the sole is on the floor
@@ -800,6 +822,9 @@ class ModelIndex:
             heel_sites=heel_sites,
             ball_sites=_ids(model, site, [f"ball_{s}_site" for s in legs]),
             toe_sites=_ids(model, site, [f"toe_{s}_site" for s in legs]),
+            joint_position_sensors=_sensor_columns(model, [f"{j}_pos" for j in JOINT_NAMES]),
+            joint_velocity_sensors=_sensor_columns(model, [f"{j}_vel" for j in JOINT_NAMES]),
+            torque_sensors=_sensor_columns(model, [f"{j}_torque" for j in JOINT_NAMES]),
             thigh_length=float(-model.body_pos[shank_body[0], 2]),
             shank_length=float(-model.body_pos[shank_body[1], 2]),
             ankle_height=float(-model.site_pos[heel_sites[0], 2]),

@@ -77,15 +77,29 @@ _ACCELERATION_BASIS = _derivative_basis(_VELOCITY_BASIS)
 # (..., 7, 3) holds, for each power of tau, the (position, d/dtau, d2/dtau2) coefficients.
 _STATE_BASIS = np.stack([_POSITION_BASIS, _VELOCITY_BASIS, _ACCELERATION_BASIS], -1).reshape(7, 21)
 _BUMP = _POSITION_BASIS[6]  # tau^3 (tau - 1)^3 as coefficients of tau^0..tau^6
+_IDENTITY = np.eye(7)
+# tau-coefficients of a polynomial @ _DERIVATIVES, reshaped to (..., 7, 3): for each power
+# of tau the coefficients of the polynomial and its first two derivatives in tau.
+_DERIVATIVES = np.stack(
+    [_IDENTITY, _derivative_basis(_IDENTITY), _derivative_basis(_derivative_basis(_IDENTITY))], -1
+).reshape(7, 21)
+_BUMP_DERIVATIVES = np.stack(
+    [_BUMP, _VELOCITY_BASIS[6], _ACCELERATION_BASIS[6]], -1
+)  # (7 powers, 3): b, b', b'' of tau^3 (tau - 1)^3
 _BUMP_WEIGHT = 1440.0  # t^6 coefficient of the optimal y is k / 1440 (eq. 15 integrated)
 
-# Peak search (peak_weight_from_state): a fixed grid in tau, then Newton polishing.
-_PEAK_GRID_SIZE = 129
-_PEAK_TAU = np.linspace(0.0, 1.0, _PEAK_GRID_SIZE)
-_PEAK_TAU_POWERS = _PEAK_TAU[:, None] ** _POWERS  # (grid, 7)
-_PEAK_BUMP = _PEAK_TAU_POWERS @ _BUMP  # tau^3 (tau - 1)^3 on the grid, <= 0
-_PEAK_TAU_NEWTON_STEPS = 3  # Newton steps on y'(tau) = 0 per peak evaluation
-_PEAK_K_NEWTON_STEPS = 3  # Newton steps on peak(k) = y_peak
+# Peak search (peak_weight_from_state): a fixed grid in tau, then one parabolic step.
+_PEAK_GRID_SIZE = 257
+# tau = sin^2(pi u / 2) on a uniform grid in u: points crowd near both ends (spacing
+# ~4e-5 there), where a bump that peaks just after now or just before t_f is resolved.
+_PEAK_U = np.linspace(0.0, 1.0, _PEAK_GRID_SIZE)
+_PEAK_U_SPACING = 1.0 / (_PEAK_GRID_SIZE - 1)
+_PEAK_TAU = np.sin(0.5 * np.pi * _PEAK_U) ** 2
+_PEAK_TAU_POWERS = np.ascontiguousarray((_PEAK_TAU[:, None] ** _POWERS).T)  # (7, grid)
+# 1 / (tau^3 (tau - 1)^3) at the interior grid points (the bump is < 0 there, 0 at the ends)
+_PEAK_INVERSE_BUMP = 1.0 / (_PEAK_TAU[1:-1] ** 3 * (_PEAK_TAU[1:-1] - 1.0) ** 3)
+_NEIGHBOURS = np.array([-1, 0, 1])
+_PEAK_NEWTON_STEPS = 2  # from the parabola's vertex
 _PEAK_RTOL = 1e-3  # accepted peak error, relative to y_peak - min(y_now, y_final)
 
 
@@ -185,11 +199,6 @@ def _evaluate(
     return np.where((t >= remaining)[..., None], final, out)
 
 
-def _polyval(coefficients: FloatArray, tau: FloatArray) -> FloatArray:
-    """Polynomial in tau with coefficients of tau^0..tau^n on the last axis."""
-    return (coefficients * tau[..., None] ** _POWERS[: coefficients.shape[-1]]).sum(-1)
-
-
 def tx_trajectory(
     state: ArrayLike, target: ArrayLike, remaining: ArrayLike, t: ArrayLike
 ) -> FloatArray:
@@ -266,6 +275,36 @@ def _trajectory(
         shape,
     )
     return _evaluate(boundary, remaining, np.broadcast_to(target, shape + (3,)), t)
+
+
+def _trajectory_shared_time(
+    state: FloatArray, target: FloatArray, k: FloatArray, remaining: float, t: FloatArray
+) -> FloatArray:
+    """:func:`_trajectory` for many coordinates sharing one ``remaining`` (a float > 0).
+
+    ``state`` and ``target`` are ``(m, 3)``, ``k`` is ``(m,)``, ``t`` the offsets ``(n,)``;
+    returns ``(n, m, 3)``. The same polynomials as :func:`_trajectory` (equal to round-off),
+    with all m coordinates evaluated by one product of the ``(n, 7)`` powers of tau: what
+    the gait generator needs every control tick.
+    """
+    m = state.shape[0]
+    if remaining <= 0.0:
+        return np.broadcast_to(target, (t.shape[0], m, 3)).copy()
+    squared = remaining * remaining
+    scale = np.array([1.0, remaining, squared])
+    boundary = np.empty((m, 7))
+    boundary[:, 0:3] = state * scale
+    boundary[:, 3:6] = target * scale
+    boundary[:, 3] -= state[:, 0]
+    boundary[:, 6] = k * (squared * squared * squared / _BUMP_WEIGHT)
+    # (m, 7 powers, 3 derivatives) -> (7 powers, m * 3): one matrix for all coordinates
+    coefficients = (boundary @ _STATE_BASIS).reshape(m, 7, 3).transpose(1, 0, 2).reshape(7, 3 * m)
+    tau = np.minimum(t * (1.0 / remaining), 1.0)
+    out = ((tau[:, None] ** _POWERS) @ coefficients).reshape(t.shape[0], m, 3)
+    out *= 1.0 / scale  # d/dt = d/dtau / T
+    if t[-1] >= remaining:  # offsets are increasing: exactly the target from t_f on
+        out[t >= remaining] = target
+    return out
 
 
 def tx_step(state: ArrayLike, target: ArrayLike, remaining: ArrayLike, dt: ArrayLike) -> FloatArray:
@@ -364,30 +403,6 @@ def ty_jerk(state: ArrayLike, y_final: ArrayLike, k: ArrayLike, remaining: Array
 # ---------------------------------------------------------------------------- peak weight
 
 
-def _refine_max(coefficients: FloatArray, on_grid: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """Maximum over tau in [0, 1] of a polynomial, from its values on ``_PEAK_TAU``.
-
-    Starts at the best grid point and takes Newton steps on y'(tau) = 0 inside the two
-    neighbouring grid cells; never returns less than the best grid value.
-    """
-    best = on_grid.argmax(-1)
-    grid_tau = _PEAK_TAU[best]
-    grid_value = np.take_along_axis(on_grid, best[..., None], -1)[..., 0]
-    low = _PEAK_TAU[np.maximum(best - 1, 0)]
-    high = _PEAK_TAU[np.minimum(best + 1, _PEAK_GRID_SIZE - 1)]
-    first = coefficients[..., 1:] * _POWERS[1:]
-    second = first[..., 1:] * _POWERS[1:-1]
-    tau = grid_tau
-    for _ in range(_PEAK_TAU_NEWTON_STEPS):
-        slope, curvature = _polyval(first, tau), _polyval(second, tau)
-        concave = curvature < 0.0
-        step = np.where(concave, -slope / np.where(concave, curvature, -1.0), 0.0)
-        tau = np.clip(tau + step, low, high)
-    value = _polyval(coefficients, tau)
-    better = value > grid_value
-    return np.where(better, tau, grid_tau), np.where(better, value, grid_value)
-
-
 def peak_weight_from_state(
     state: ArrayLike, y_peak: ArrayLike, y_final: ArrayLike, remaining: ArrayLike
 ) -> PeakWeight:
@@ -396,10 +411,11 @@ def peak_weight_from_state(
     Generalises eq. (20, k) to an arbitrary current state (e.g. when the clearance changes
     mid-swing). y is affine in k, y = a(tau) + k b(tau) with b <= 0, so the peak is convex
     and non-increasing in k <= 0 and the answer is k* = max over tau of
-    (y_peak - a) / b. That maximum is taken on a fixed grid (which overshoots slightly)
-    and polished by Newton steps on peak(k) = y_peak, whose slope is b at the peak time
-    (envelope theorem); each peak is located by Newton steps on y'(tau) = 0. All of it
-    is vectorised: no per-element loops.
+    (y_peak - a) / b. That maximum is taken on a fixed grid of 257 points in tau, and the
+    ratio is then evaluated exactly at the vertex of the parabola through the best grid
+    point and its two neighbours: the ratio is stationary at its maximum, so the vertex's
+    error in tau costs only its square (k within ~1e-7 relative, the peak within ~1e-7 of
+    its rise). All of it is vectorised: a fixed number of array operations, no loops.
 
     Parameters
     ----------
@@ -416,7 +432,7 @@ def peak_weight_from_state(
     -------
     PeakWeight
         ``k`` (m/s^6, <= 0) with the peak within 0.1 % of ``y_peak - min(y_now, y_final)``
-        (in practice ~1e-6 or better), and ``reachable``, False where even k = 0 overshoots
+        (in practice ~1e-7 or better), and ``reachable``, False where even k = 0 overshoots
         ``y_peak`` by more than that. k = 0 wherever k = 0 already peaks at or above
         ``y_peak``: the smallest bump that does the job.
     """
@@ -424,32 +440,64 @@ def peak_weight_from_state(
     y_peak = _finite("y_peak", y_peak, "m")
     y_final = _finite("y_final", y_final, "m")
     remaining = _time("remaining", remaining, strict=False)
-    shape = np.broadcast_shapes(state.shape[:-1], y_peak.shape, y_final.shape, remaining.shape)
-    y_peak = np.broadcast_to(y_peak, shape)
-    boundary = _boundary(state, y_final - state[..., 0], 0.0, 0.0, 0.0, remaining, shape)
-    rest = boundary @ _POSITION_BASIS  # a(tau): the k = 0 part, coefficients in tau
-    rest_on_grid = rest @ _PEAK_TAU_POWERS.T
-    _, peak_without_bump = _refine_max(rest, rest_on_grid)
-    # The end points are exact (and unaffected by k): y_now now, y_final at t_f.
-    peak_without_bump = np.maximum(peak_without_bump, np.maximum(state[..., 0], y_final))
-    tolerance = _PEAK_RTOL * np.abs(y_peak - np.minimum(state[..., 0], y_final))
-    reachable = peak_without_bump <= y_peak + tolerance
-    needs_bump = peak_without_bump < y_peak  # elsewhere k = 0 is the smallest answer
+    k, reachable = _peak_weight(state, y_peak, y_final, remaining)
+    return PeakWeight(k[()], reachable[()])
 
-    # k* on the grid, in units of k T^6 / 1440 (metres); the end points have b = 0.
-    ratio = (y_peak[..., None] - rest_on_grid[..., 1:-1]) / _PEAK_BUMP[1:-1]
-    bump = np.where(needs_bump, np.minimum(ratio.max(-1), 0.0), 0.0)
-    for _ in range(_PEAK_K_NEWTON_STEPS):
-        coefficients = rest + bump[..., None] * _BUMP
-        tau, peak = _refine_max(coefficients, rest_on_grid + bump[..., None] * _PEAK_BUMP)
-        slope = _polyval(_BUMP, tau)
-        usable = needs_bump & (slope < 0.0)
-        step = np.where(usable, (peak - y_peak) / np.where(usable, slope, -1.0), 0.0)
-        bump = np.minimum(bump - step, 0.0)
+
+def _peak_weight(
+    state: FloatArray, y_peak: FloatArray, y_final: FloatArray, remaining: FloatArray
+) -> tuple[FloatArray, NDArray[np.bool_]]:
+    """:func:`peak_weight_from_state` without input checks; (k, reachable) as arrays."""
+    shape = np.broadcast_shapes(state.shape[:-1], y_peak.shape, y_final.shape, remaining.shape)
+    # Work on flat (M,) arrays: one row per trajectory.
+    state = np.broadcast_to(state, shape + (3,)).reshape(-1, 3)
+    y_peak = np.broadcast_to(y_peak, shape).reshape(-1)
+    y_final = np.broadcast_to(y_final, shape).reshape(-1)
+    remaining = remaining.reshape(-1) if remaining.ndim else remaining
+    y_now = state[:, 0]
+    # a(tau), the k = 0 part, as coefficients of tau^0..tau^6: the quintic of
+    # (y, ydot T, yddot T^2) now to (y_final, 0, 0) at t_f (rows 0-3 of the basis).
+    scaled = state * np.asarray(remaining)[..., None] ** _DERIVATIVE_ORDERS
+    rest = scaled @ _POSITION_BASIS[:3] + (y_final - y_now)[:, None] * _POSITION_BASIS[3]
+    on_grid = rest @ _PEAK_TAU_POWERS
+    # The end points are exact (and unaffected by k): y_now now, y_final at t_f.
+    peak_without_bump = np.maximum(on_grid.max(-1), np.maximum(y_now, y_final))
+    tolerance = _PEAK_RTOL * np.abs(y_peak - np.minimum(y_now, y_final))
+    reachable = peak_without_bump <= y_peak + tolerance
+
+    # k* = max over tau of r = (y_peak - a) / b, in units of k T^6 / 1440 (metres): on the
+    # interior grid, then from the vertex of the parabola through the best point and its
+    # neighbours by Newton steps on r'(tau) = 0, i.e. N = a' b + (y_peak - a) b' = 0. r is
+    # stationary at its maximum, so an error of d in tau costs only O(d^2) of k.
+    ratio = (y_peak[:, None] - on_grid[:, 1:-1]) * _PEAK_INVERSE_BUMP
+    best = np.minimum(np.maximum(ratio.argmax(-1), 1), _PEAK_GRID_SIZE - 4)
+    rows = np.arange(best.shape[0])[:, None]
+    low, mid, high = ratio[rows, best[:, None] + _NEIGHBOURS].T
+    curvature = low - 2.0 * mid + high
+    concave = curvature < 0.0
+    shift = np.where(concave, 0.5 * (low - high) / np.where(concave, curvature, -1.0), 0.0)
+    tau = np.sin((0.5 * np.pi) * (_PEAK_U[best + 1] + _PEAK_U_SPACING * shift)) ** 2
+    lowest, highest = _PEAK_TAU[best], _PEAK_TAU[best + 2]  # Newton stays in the two cells
+    derivatives = (rest @ _DERIVATIVES).reshape(-1, 7, 3)  # a, a', a'' in tau
+    for _ in range(_PEAK_NEWTON_STEPS):
+        powers = tau[:, None] ** _POWERS
+        a = (powers[:, None, :] @ derivatives)[:, 0, :]  # (M, 3): a, a', a''
+        b = powers @ _BUMP_DERIVATIVES  # (M, 3): b, b', b''
+        above = y_peak - a[:, 0]
+        slope = a[:, 1] * b[:, 0] + above * b[:, 1]  # N
+        change = a[:, 2] * b[:, 0] + above * b[:, 2]  # N' (the a' b' terms cancel)
+        usable = change > 0.0  # r concave here (N and r' have opposite signs, b < 0)
+        step = np.where(usable, slope / np.where(usable, change, 1.0), 0.0)
+        tau = np.minimum(np.maximum(tau - step, lowest), highest)
+    powers = tau[:, None] ** _POWERS
+    at_tau = (y_peak - (rest * powers).sum(-1)) / (powers @ _BUMP)
+    # k = 0 wherever the trajectory without a bump already reaches y_peak (k* >= 0, or
+    # y_peak reached at an end point, where the ratio has a finite limit)
+    bump = np.where(peak_without_bump < y_peak, np.minimum(np.maximum(at_tau, mid), 0.0), 0.0)
 
     sixth = remaining**6
     k = np.where(sixth > 0.0, _BUMP_WEIGHT * bump / np.where(sixth > 0.0, sixth, 1.0), 0.0)
-    return PeakWeight(k[()], reachable[()])
+    return k.reshape(shape), reachable.reshape(shape)
 
 
 def peak_weight(

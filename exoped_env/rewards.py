@@ -10,7 +10,7 @@ from typing import Literal
 
 import numpy as np
 
-from exoped_env.actuators import DriveParams, electrical_power
+from exoped_env.actuators import DriveParams, electrical_power, power_from_current
 
 EffortMeasure = Literal["electrical", "torque"]
 
@@ -27,7 +27,8 @@ def smoothness(jerk: np.ndarray, cap: float = np.inf) -> float:
     one abrupt re-plan (a cut of the step time can ask for 1e6 m/s^3) from dwarfing every
     other term of an episode's return.
     """
-    return -min(float(np.mean(np.sum(np.square(jerk), axis=-1))), cap)
+    jerk = np.ascontiguousarray(jerk)
+    return -min(float(np.vdot(jerk, jerk)) / jerk.shape[0], cap)
 
 
 def effort(
@@ -35,14 +36,22 @@ def effort(
     joint_velocity: np.ndarray,
     measure: EffortMeasure = "electrical",
     drive: DriveParams | None = None,
+    current: np.ndarray | None = None,
 ) -> float:
     """Minus the mean actuator effort over the tick (<= 0).
 
     ``"electrical"``: electrical power drawn by the four motors (W), regeneration not credited
     (a driver without regenerative braking). ``"torque"``: summed squared joint torque
-    (N^2 m^2). ``torque`` and ``joint_velocity`` are ``(n_substeps, 4)``.
+    (N^2 m^2). ``torque`` and ``joint_velocity`` are ``(n_substeps, 4)``; ``current``, the
+    motor currents of ``actuators.motor_current`` for them, saves computing them again.
     """
+    n = torque.shape[0]
     if measure == "electrical":
-        power = electrical_power(torque, joint_velocity, drive)
-        return -float(np.mean(np.sum(np.maximum(power, 0.0), axis=-1)))
-    return -float(np.mean(np.sum(np.square(torque), axis=-1)))
+        drive = DriveParams() if drive is None else drive
+        if current is None:
+            power = electrical_power(torque, joint_velocity, drive)
+        else:
+            power = power_from_current(current, joint_velocity, drive)
+        return -float(np.maximum(power, 0.0).sum()) / n
+    torque = np.ascontiguousarray(torque)
+    return -float(np.vdot(torque, torque)) / n
