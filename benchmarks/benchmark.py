@@ -830,23 +830,24 @@ def _format_value(value: float) -> str:
 def tick_budget(results: Mapping[str, Any], diagnostics: Mapping[str, float]) -> str:
     """Where an Exoped-v0 control tick's wall time goes, from the medians (µs).
 
-    The physics share is the bare Python loop of mj_step on the same model (the env steps
-    MuJoCo once per physics step); the planner share is ``gait.plan`` with constant
-    parameters, as in the env run.
+    The physics share is the bare ``mj_step(m, d, n_substeps)`` on the same model (the env
+    runs a tick's substeps in C, as one MuJoCo rollout); the planner share is ``gait.plan``
+    with constant parameters, as in the env run.
     """
-    needed = {"exoped_rtf", "bare_loop_rtf", "gait_constant_us"}
+    needed = {"exoped_rtf", "bare_nstep_rtf", "gait_constant_us"}
     if not needed <= results.keys() or "control_dt" not in diagnostics:
         return ""
     dt, substeps = diagnostics["control_dt"], diagnostics["substeps_per_tick"]
     tick = dt / results["exoped_rtf"]["median"] * 1e6
-    physics = dt / results["bare_loop_rtf"]["median"] * 1e6
+    physics = dt / results["bare_nstep_rtf"]["median"] * 1e6
     planner = results["gait_constant_us"]["median"] * substeps
     rest = tick - physics - planner
     return (
-        f"An {EXOPED_ID} tick takes {tick:,.0f} µs: {substeps:.0f} x mj_step (bare Python "
-        f"loop) ~{physics:,.0f} µs ({physics / tick:.0%}), gait.plan {planner:,.0f} µs "
-        f"({planner / tick:.0%}), the rest (PID, logs, observation, reward, info, wrappers) "
-        f"{rest:,.0f} µs ({rest / tick:.0%})."
+        f"An {EXOPED_ID} tick takes {tick:,.0f} µs: physics ({substeps:.0f} substeps in C, "
+        f"as bare mj_step(m, d, {substeps:.0f})) ~{physics:,.0f} µs ({physics / tick:.0%}), "
+        f"gait.plan {planner:,.0f} µs ({planner / tick:.0%}), the rest in Python (action map, "
+        f"PID, rollout set-up, observation, reward, info, wrappers) {rest:,.0f} µs "
+        f"({rest / tick:.0%})."
     )
 
 

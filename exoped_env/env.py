@@ -17,6 +17,7 @@ import gymnasium as gym
 import mujoco
 import numpy as np
 from gymnasium import spaces
+from mujoco import rollout
 
 from exoped_env import rewards
 from exoped_env.actions import (
@@ -38,6 +39,8 @@ _INSTABILITY_WARNINGS = (
     mujoco.mjtWarning.mjWARN_BADQVEL,
     mujoco.mjtWarning.mjWARN_BADQACC,
 )
+_PHYSICS_STATE = mujoco.mjtState.mjSTATE_FULLPHYSICS  # time, qpos, qvel, act, ...
+_USER_INPUTS = mujoco.mjtState.mjSTATE_USER  # ctrl, applied forces, mocap, eq_active, userdata
 OBS_LIMIT = 10.0  # normalised observations are clipped to [-OBS_LIMIT, OBS_LIMIT]
 
 #: Normalisation of the observation (divide by these), index by index; see ExopedEnv.
@@ -69,6 +72,14 @@ class TickRecord(NamedTuple):
     planned_position: np.ndarray  # m, (n, 6) planner frame
     planned_jerk: np.ndarray  # m/s^3, (n, 6)
     pelvis: np.ndarray  # (n, 2) world x, z of the hip joint, m
+
+
+def _columns(columns: np.ndarray) -> slice | np.ndarray:
+    """A slice for consecutive columns (a view, no copy), else the index array."""
+    first = int(columns[0])
+    if np.array_equal(columns, np.arange(first, first + len(columns))):
+        return slice(first, first + len(columns))
+    return columns
 
 
 def _check_number(name: str, value: Any, low: float, high: float, unit: str = "") -> float:
@@ -294,6 +305,8 @@ class ExopedEnv(gym.Env):
             **self._model_extras(),
         )
         self.data = mujoco.MjData(self.model)
+        # live views of MuJoCo's warning counters (the rollout zeroes them every tick)
+        self._instability_warnings = [self.data.warning[w] for w in _INSTABILITY_WARNINGS]
         self.index = ModelIndex.from_model(self.model)
         # One source of truth: the planner uses the leg lengths the model was built with.
         self.gait = GaitGenerator(
@@ -315,21 +328,37 @@ class ExopedEnv(gym.Env):
         self._standing_height = float(self._standing_qpos[self.index.root_qpos[1]])
         root = self.index.root_qpos[:2]
         assert root[1] == root[0] + 1, "root_x and root_z must be adjacent in qpos"
-        self._pelvis_slice = slice(int(root[0]), int(root[0]) + 2)
         self._joint_low = self.index.joint_range[:, 0].copy()
         self._joint_high = self.index.joint_range[:, 1].copy()
 
-        n = self.n_substeps
-        self._buffers = {
-            "joint_position": np.zeros((n, 4)),
-            "joint_velocity": np.zeros((n, 4)),
-            "torque": np.zeros((n, 4)),
-            "pelvis": np.zeros((n, 2)),
-        }
+        # One control tick of physics is one call of MuJoCo's rollout (the substeps run in
+        # C): it starts from the full physics state and the warm start, and gets per substep
+        # the user inputs (ctrl = the PID command, plus whatever else a user set: mocap
+        # bodies, applied forces) and returns the state and the sensors after every substep.
+        index, model = self.index, self.model
+        self._rollout: rollout.Rollout | None = None  # created on first use (not picklable)
+        self._initial_state = np.empty(mujoco.mj_stateSize(model, _PHYSICS_STATE))
+        self._initial_warmstart = np.empty((1, model.nv))
+        self._user_inputs = np.empty(mujoco.mj_stateSize(model, _USER_INPUTS))
+        self._inputs = np.empty((1, self.n_substeps, self._user_inputs.size))
+        self._sensor_columns = (
+            _columns(index.joint_position_sensors),
+            _columns(index.joint_velocity_sensors),
+            _columns(index.torque_sensors),
+        )
+        # FULLPHYSICS state = (time, qpos, qvel, ...): the pelvis x, z are two qpos columns
+        self._pelvis_state = slice(1 + int(index.root_qpos[0]), 3 + int(index.root_qpos[0]))
         self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
         n_obs = N_BASE_OBS + self._n_extra_obs()
         self.observation_space = spaces.Box(-OBS_LIMIT, OBS_LIMIT, shape=(n_obs,), dtype=np.float64)
         self._obs_scale = np.concatenate([_OBS_SCALE_BASE, self._extra_obs_scale()])
+        self._inverse_obs_scale = 1.0 / self._obs_scale
+        # addresses as plain ints and slices for step(): no name lookups, few copies
+        self._root_x, self._root_z, self._root_pitch = (int(i) for i in index.root_qpos)
+        self._root_x_dof, _, self._root_pitch_dof = (int(i) for i in index.root_qvel)
+        self._joint_qpos = _columns(index.joint_qpos)
+        self._joint_qvel = _columns(index.joint_qvel)
+        self._ankle_sites = index.ankle_sites
         self._renderer = None
         self._params = self._standing_params()
         self.last_tick: TickRecord | None = None
@@ -390,53 +419,37 @@ class ExopedEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         mapped = self.action_map.to_params(action)
-        self._params = mapped.params
-        m, d, index = self.model, self.data, self.index
-        n, dt = self.n_substeps, self.physics_dt
+        params = self._params = mapped.params
+        d, n, dt = self.data, self.n_substeps, self.physics_dt
 
-        plan = self.gait.plan(dt, n, mapped.params)
-        reference = np.clip(plan.joints, self._joint_low, self._joint_high)
+        plan = self.gait.plan(dt, n, params)
+        reference = np.minimum(np.maximum(plan.joints, self._joint_low), self._joint_high)
         reference_clipped = bool((reference != plan.joints).any())
-        reference_velocity = np.diff(reference, axis=0, prepend=self._last_reference[None]) / dt
-        self._last_reference = reference[-1].copy()
+        reference_velocity = np.empty_like(reference)
+        reference_velocity[0] = reference[0] - self._last_reference
+        np.subtract(reference[1:], reference[:-1], out=reference_velocity[1:])
+        reference_velocity *= 1.0 / dt
+        self._last_reference = reference[-1]
 
-        buffers = self._buffers
-        q_log, qd_log = buffers["joint_position"], buffers["joint_velocity"]
-        tau_log, pelvis_log = buffers["torque"], buffers["pelvis"]
-        root_x = index.root_qpos[0]
+        root_x = self._root_x
         x_before = float(d.qpos[root_x])
-        warnings_before = self._instability_warnings()
-        # Views into MjData, refreshed by every mj_step: the actuator length, velocity and
-        # force are those of the state at the start of the step (what the PID acted on).
-        length, velocity, force, ctrl = (
-            d.actuator_length,
-            d.actuator_velocity,
-            d.actuator_force,
-            d.ctrl,
-        )
-        pelvis = d.qpos[self._pelvis_slice]
-        command = self.pid.command(reference, reference_velocity)
-        for i in range(n):
-            ctrl[:] = command[i]
-            mujoco.mj_step(m, d)
-            q_log[i] = length
-            qd_log[i] = velocity
-            tau_log[i] = force
-            pelvis_log[i] = pelvis
+        states, sensors = self._simulate(self.pid.command(reference, reference_velocity))
+        q_log, qd_log, tau_log = (sensors[:, columns] for columns in self._sensor_columns)
         self.pid.update(reference, q_log, tau_log)
 
-        physics_error = self._physics_error(warnings_before)
+        physics_error = self._physics_error(states[-1])
         x_after = float(d.qpos[root_x]) if not physics_error else x_before
+        current = motor_current(tau_log, qd_log, self.drive)
         self.last_tick = TickRecord(
             time=plan.time,
             joint_reference=reference,
-            joint_position=q_log.copy(),
-            joint_velocity=qd_log.copy(),
-            torque=tau_log.copy(),
-            current=motor_current(tau_log, qd_log, self.drive),
+            joint_position=q_log,
+            joint_velocity=qd_log,
+            torque=tau_log,
+            current=current,
             planned_position=plan.position,
             planned_jerk=plan.jerk,
-            pelvis=pelvis_log.copy(),
+            pelvis=states[:, self._pelvis_state],
         )
 
         fallen = False if physics_error else self._fallen()
@@ -445,24 +458,28 @@ class ExopedEnv(gym.Env):
             "smoothness": self.smoothness_weight
             * rewards.smoothness(plan.jerk, self.smoothness_cap),
             "effort": self.effort_weight
-            * rewards.effort(tau_log, qd_log, self.effort_measure, self.drive),
+            * rewards.effort(tau_log, qd_log, self.effort_measure, self.drive, current=current),
             "fall": -self.fall_penalty if (fallen or physics_error) else 0.0,
         }
-        terms.update(self._task_rewards() if not physics_error else {})
-        terms = {k: (v if math.isfinite(v) else 0.0) for k, v in terms.items()}
-        reward = float(sum(terms.values()))
+        if not physics_error:
+            terms.update(self._task_rewards())
+        reward = 0.0
+        for name, value in terms.items():
+            if not math.isfinite(value):
+                terms[name] = value = 0.0
+            reward += value
         if physics_error:
             obs = self._last_obs
         else:
-            obs = self._observation()
-            self._last_obs = obs
+            obs = self._last_obs = self._observation()
         info: dict[str, Any] = {f"reward_{k}": v for k, v in terms.items()}
+        tracking = reference - q_log
         info.update(
             x_position=x_after,
             x_velocity=(x_after - x_before) / self.dt,
-            step_length=mapped.params.step_length,
-            clearance=mapped.params.clearance,
-            step_time=mapped.params.step_time,
+            step_length=params.step_length,
+            clearance=params.clearance,
+            step_time=params.step_time,
             action_clipped=mapped.clipped,
             reference_clipped=reference_clipped,
             ik_clamped=bool(plan.ik_clamped.any()),
@@ -471,7 +488,7 @@ class ExopedEnv(gym.Env):
             landing_committed=bool(plan.locked.any()),
             clearance_unreachable=bool(plan.clearance_unreachable.any()),
             torque_saturated=bool(self.pid.saturated.any()),
-            tracking_error=float(np.sqrt(np.mean(np.square(reference - q_log)))),
+            tracking_error=math.sqrt(float(np.vdot(tracking, tracking)) / tracking.size),
             stride=int(plan.stride[-1]),
             fallen=fallen,
         )
@@ -483,54 +500,90 @@ class ExopedEnv(gym.Env):
         return obs.copy(), reward, bool(fallen or physics_error), False, info
 
     # ------------------------------------------------------------------ pieces
-    def _instability_warnings(self) -> int:
-        """How often MuJoCo found NaN, Inf or huge values in qpos, qvel or qacc so far."""
-        warning = self.data.warning
-        return sum(int(warning[w].number) for w in _INSTABILITY_WARNINGS)
+    def _simulate(self, command: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Run one control tick of physics with ``command`` (n_substeps, 4) as ctrl.
 
-    def _physics_error(self, warnings_before: int) -> str:
-        """'' if the state is fine, else what went wrong (MuJoCo resets itself on bad values)."""
-        d = self.data
-        if self._instability_warnings() > warnings_before:
+        Returns the FULLPHYSICS state after each substep ``(n, nstate)`` and the sensors of
+        each substep ``(n, nsensordata)``, fresh arrays. MuJoCo's rollout restarts the data
+        from the state given (so it resets the warning counters: they count this tick only).
+        """
+        m, d = self.model, self.data
+        if self._rollout is None:
+            self._rollout = rollout.Rollout(nthread=0)  # on the calling thread
+        mujoco.mj_getState(m, d, self._initial_state, _PHYSICS_STATE)
+        mujoco.mj_getState(m, d, self._user_inputs, _USER_INPUTS)
+        self._initial_warmstart[0] = d.qacc_warmstart  # a copy: the rollout resets d first
+        inputs = self._inputs
+        inputs[0] = self._user_inputs  # held through the tick
+        inputs[0, :, : m.nu] = command  # ctrl comes first in the user inputs
+        n = self.n_substeps
+        states = np.empty((1, n, self._initial_state.size))
+        sensors = np.empty((1, n, m.nsensordata))
+        self._rollout.rollout(
+            [m],
+            [d],
+            self._initial_state[None],
+            inputs,
+            control_spec=_USER_INPUTS,
+            skip_checks=True,
+            nstep=n,
+            initial_warmstart=self._initial_warmstart,
+            state=states,
+            sensordata=sensors,
+        )
+        return states[0], sensors[0]
+
+    def _physics_error(self, final_state: np.ndarray) -> str:
+        """'' if the tick went fine, else what went wrong (MuJoCo resets itself on bad values).
+
+        ``final_state`` is the FULLPHYSICS state after the last substep.
+        """
+        if any(w.number > 0 for w in self._instability_warnings):  # counted this tick
             return "MuJoCo instability: NaN, Inf or huge value in qpos, qvel or qacc"
-        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
+        if not np.isfinite(final_state).all():
             return "non-finite qpos or qvel"
         return ""
 
     def _fallen(self) -> bool:
-        d, index = self.data, self.index
-        height = d.qpos[index.root_qpos[1]]
-        pitch = d.qpos[index.root_qpos[2]]
+        qpos = self.data.qpos
         return bool(
-            height < self.fall_height * self._standing_height or abs(pitch) > self.max_pitch
+            qpos[self._root_z] < self.fall_height * self._standing_height
+            or abs(qpos[self._root_pitch]) > self.max_pitch
         )
 
     def _observation(self) -> np.ndarray:
-        d, index = self.data, self.index
-        hip = d.qpos[index.root_qpos[:2]]
-        ankles = d.site_xpos[index.ankle_sites][:, [0, 2]] - hip
+        """The observation of the current state (see the class docstring), a new array."""
+        d = self.data
+        qpos, qvel = d.qpos, d.qvel
+        obs = np.empty(self._obs_scale.size)
+        obs[0:4] = qpos[self._joint_qpos]
+        obs[4:8] = qvel[self._joint_qvel]
+        hip_x, hip_z = qpos[self._root_x], qpos[self._root_z]
         pitch_sign = -1.0  # root_pitch turns about -y like the other hinges: forward lean > 0
-        raw = np.concatenate(
-            [
-                d.qpos[index.joint_qpos],
-                d.qvel[index.joint_qvel],
-                [pitch_sign * d.qpos[index.root_qpos[2]], pitch_sign * d.qvel[index.root_qvel[2]]],
-                [hip[1] - self._standing_height, d.qvel[index.root_qvel[0]]],
-                [1.0 if self.gait.swing == RIGHT else -1.0, self._phase()],
-                self.action_map.to_action(self._params),
-                ankles.reshape(-1),
-                self._extra_obs(),
-            ]
-        )
-        obs = raw / self._obs_scale
-        return np.clip(np.where(np.isfinite(obs), obs, 0.0), -OBS_LIMIT, OBS_LIMIT)
+        obs[8] = pitch_sign * qpos[self._root_pitch]
+        obs[9] = pitch_sign * qvel[self._root_pitch_dof]
+        obs[10] = hip_z - self._standing_height
+        obs[11] = qvel[self._root_x_dof]
+        obs[12] = 1.0 if self.gait.swing == RIGHT else -1.0
+        obs[13] = self._phase()
+        obs[14:17] = self.action_map.to_action(self._params)
+        ankles = d.site_xpos[self._ankle_sites]  # (2, 3) world x, y, z
+        obs[17:21:2] = ankles[:, 0] - hip_x
+        obs[18:21:2] = ankles[:, 2] - hip_z
+        if obs.size > N_BASE_OBS:
+            obs[N_BASE_OBS:] = self._extra_obs()
+        obs *= self._inverse_obs_scale
+        if not np.isfinite(obs).all():
+            obs[~np.isfinite(obs)] = 0.0
+        np.minimum(obs, OBS_LIMIT, out=obs)
+        return np.maximum(obs, -OBS_LIMIT, out=obs)
 
     def _phase(self) -> float:
         end = self.gait.stride_end
         if end is None:
             return 0.0
         start = self.gait.stride_start
-        return float(np.clip((self.gait.time - start) / (end - start), 0.0, 1.0))
+        return min(max((self.gait.time - start) / (end - start), 0.0), 1.0)
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
@@ -557,7 +610,18 @@ class ExopedEnv(gym.Env):
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_renderer"] = None  # recreated lazily in the process that renders
+        state["_rollout"] = None  # and so is the rollout runner
+        del state["_instability_warnings"]  # views into this process's MjData
         return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._instability_warnings = [self.data.warning[w] for w in _INSTABILITY_WARNINGS]
+
+
+#: m, ExopedObstacles-v0's default range of Ls: a foot lands up to 0.5 m ahead of the other
+#: (0.4 m with Exoped-v0's 0.8 m), room for the stance toe, an obstacle and the landing heel.
+OBSTACLES_STEP_LENGTH_RANGE = (0.0, 1.0)
 
 
 class ExopedObstaclesEnv(ExopedEnv):
@@ -573,6 +637,14 @@ class ExopedObstaclesEnv(ExopedEnv):
     x) of a foot, its toes or its shank with an obstacle is a trip, counted once per leg,
     obstacle and stride in ``info["trips"]`` and penalised. Stepping on top of an obstacle is
     not a trip.
+
+    ## Action Space
+    As in ``Exoped-v0`` but with step length Ls in 0.0 - 1.0 m by default
+    (``step_length_range``; Exoped-v0: 0.0 - 0.8 m). The swing foot lands ``Ls / 2`` ahead of
+    the stance foot, and crossing an obstacle needs that reach to span the stance foot's toe
+    (0.2 m ahead of its ankle), the obstacle (0.1 m) and the landing heel (0.07 m behind the
+    ankle): about 0.37 m, which Exoped-v0's 0.4 m left almost no margin for. Constant gaits
+    with Ls up to 1.0 m walk on level ground (Ls 1.0 m, Hs 0.06 m, ts 0.7 s: 16 m in 20 s).
 
     ## Observation Space
     The 21 values of ``Exoped-v0`` followed by, for each of the next ``n_obstacles_observed``
@@ -591,6 +663,7 @@ class ExopedObstaclesEnv(ExopedEnv):
 
     | argument | default | unit | meaning |
     |---|---|---|---|
+    | step_length_range | (0.0, 1.0) | m | action range of Ls (Exoped-v0: (0.0, 0.8)) |
     | n_obstacles | 6 | - | obstacles in the model (recycled along the course) |
     | obstacle_height_range | (0.03, 0.10) | m | uniform obstacle heights |
     | obstacle_spacing_range | (0.8, 1.6) | m | uniform gaps between obstacles' near faces |
@@ -600,12 +673,14 @@ class ExopedObstaclesEnv(ExopedEnv):
     | trip_penalty | 5.0 | - | reward_trip per trip |
 
     ## Version History
-    - v0: initial release.
+    - v0: initial release; the default ``step_length_range`` widened from (0.0, 0.8) to
+      (0.0, 1.0) m so that obstacles can be stepped over with a margin.
     """
 
     def __init__(
         self,
         *,
+        step_length_range: tuple[float, float] = OBSTACLES_STEP_LENGTH_RANGE,
         n_obstacles: int = 6,
         obstacle_height_range: tuple[float, float] = (0.03, 0.10),
         obstacle_spacing_range: tuple[float, float] = (0.8, 1.6),
@@ -636,7 +711,7 @@ class ExopedObstaclesEnv(ExopedEnv):
         self._trip_stride = -1
         self._trips = 0
         self._new_trips = 0
-        super().__init__(**kwargs)
+        super().__init__(step_length_range=step_length_range, **kwargs)
         index = self.index
         self._leg_of = {
             int(g): leg

@@ -199,6 +199,8 @@ class GaitGenerator:
         self._peaked = np.zeros(3, dtype=bool)
         self._unreachable = False
         self._last_y_targets: tuple[float, ...] | None = None
+        # ((params, t_end), targets, k) of the last plan of this stride, reused while equal
+        self._planned: tuple[tuple[GaitParams, float], np.ndarray, np.ndarray] | None = None
 
     @property
     def time(self) -> float:
@@ -284,9 +286,13 @@ class GaitGenerator:
                 clamped = False
             else:
                 t_end, clamped = self._stride_end(params)
-                target, y_peak, y_final = self._targets(params)
-                k = np.zeros(6)
-                k[_Y] = self._peak_weights(y_peak, y_final, t_end)
+                if self._planned is not None and self._planned[0] == (params, t_end):
+                    target, k = self._planned[1:]  # same stride, parameters and end as before
+                else:
+                    target, y_peak, y_final = self._targets(params)
+                    k = np.zeros(6)
+                    k[_Y] = self._peak_weights(y_peak, y_final, t_end)
+                    self._planned = ((params, t_end), target, k)
             # Samples within _TIME_EPS of t_end belong to (and end) this stride, so that
             # round-off in the caller's clock never stretches a stride by a step.
             if times[-1] <= t_end + _TIME_EPS:

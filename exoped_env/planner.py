@@ -99,7 +99,7 @@ _PEAK_TAU_POWERS = np.ascontiguousarray((_PEAK_TAU[:, None] ** _POWERS).T)  # (7
 # 1 / (tau^3 (tau - 1)^3) at the interior grid points (the bump is < 0 there, 0 at the ends)
 _PEAK_INVERSE_BUMP = 1.0 / (_PEAK_TAU[1:-1] ** 3 * (_PEAK_TAU[1:-1] - 1.0) ** 3)
 _NEIGHBOURS = np.array([-1, 0, 1])
-_PEAK_NEWTON_STEPS = 2  # from the parabola's vertex
+_PEAK_NEWTON_STEPS = 1  # from the parabola's vertex
 _PEAK_RTOL = 1e-3  # accepted peak error, relative to y_peak - min(y_now, y_final)
 
 
@@ -448,12 +448,14 @@ def _peak_weight(
     state: FloatArray, y_peak: FloatArray, y_final: FloatArray, remaining: FloatArray
 ) -> tuple[FloatArray, NDArray[np.bool_]]:
     """:func:`peak_weight_from_state` without input checks; (k, reachable) as arrays."""
-    shape = np.broadcast_shapes(state.shape[:-1], y_peak.shape, y_final.shape, remaining.shape)
-    # Work on flat (M,) arrays: one row per trajectory.
-    state = np.broadcast_to(state, shape + (3,)).reshape(-1, 3)
-    y_peak = np.broadcast_to(y_peak, shape).reshape(-1)
-    y_final = np.broadcast_to(y_final, shape).reshape(-1)
-    remaining = remaining.reshape(-1) if remaining.ndim else remaining
+    if state.ndim == 2 and y_peak.shape == y_final.shape == state.shape[:1] and not remaining.ndim:
+        shape = y_peak.shape  # already flat (the gait generator's call)
+    else:  # work on flat (M,) arrays: one row per trajectory
+        shape = np.broadcast_shapes(state.shape[:-1], y_peak.shape, y_final.shape, remaining.shape)
+        state = np.broadcast_to(state, shape + (3,)).reshape(-1, 3)
+        y_peak = np.broadcast_to(y_peak, shape).reshape(-1)
+        y_final = np.broadcast_to(y_final, shape).reshape(-1)
+        remaining = np.broadcast_to(remaining, shape).reshape(-1) if remaining.ndim else remaining
     y_now = state[:, 0]
     # a(tau), the k = 0 part, as coefficients of tau^0..tau^6: the quintic of
     # (y, ydot T, yddot T^2) now to (y_final, 0, 0) at t_f (rows 0-3 of the basis).
@@ -496,7 +498,10 @@ def _peak_weight(
     bump = np.where(peak_without_bump < y_peak, np.minimum(np.maximum(at_tau, mid), 0.0), 0.0)
 
     sixth = remaining**6
-    k = np.where(sixth > 0.0, _BUMP_WEIGHT * bump / np.where(sixth > 0.0, sixth, 1.0), 0.0)
+    if not remaining.ndim:  # one remaining time for all (a float division, no masks)
+        k = bump * (_BUMP_WEIGHT / sixth) if sixth > 0.0 else np.zeros_like(bump)
+    else:
+        k = np.where(sixth > 0.0, _BUMP_WEIGHT * bump / np.where(sixth > 0.0, sixth, 1.0), 0.0)
     return k.reshape(shape), reachable.reshape(shape)
 
 

@@ -6,6 +6,7 @@ import warnings
 from pathlib import Path
 
 import gymnasium as gym
+import mujoco
 import numpy as np
 import pytest
 import yaml
@@ -213,6 +214,55 @@ def test_physics_error_ends_the_episode_and_reset_recovers():
     assert not terminated and "physics_error" not in info
 
 
+@pytest.mark.parametrize("env_id", ["Exoped-v0", "ExopedObstacles-v0"])
+def test_a_tick_of_physics_equals_a_python_loop_of_mj_step(env_id):
+    """The rollout that runs a tick in C is mj_step per substep with the PID command as ctrl,
+    logging the joints and torques MuJoCo computed at the start of each step."""
+    env = gym.make(env_id)
+    env.reset(seed=3)
+    for _ in range(40):  # walking, with contacts (and obstacles placed by mocap)
+        env.step(np.array([0.5, 0.2, -0.4]))
+    u = env.unwrapped
+    m, d = u.model, u.data
+    reference = mujoco.MjData(m)
+    mujoco.mj_copyData(reference, m, d)
+    command = u.pid.command(np.tile(u.gait.joint_angles(), (u.n_substeps, 1)), 0.0)
+    states, sensors = u._simulate(command)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    expected = np.empty(mujoco.mj_stateSize(m, spec))
+    for i in range(u.n_substeps):
+        reference.ctrl[:] = command[i]
+        mujoco.mj_step(m, reference)
+        mujoco.mj_getState(m, reference, expected, spec)
+        np.testing.assert_array_equal(states[i], expected)
+        index = u.index
+        np.testing.assert_array_equal(
+            sensors[i, index.joint_position_sensors], reference.actuator_length
+        )
+        np.testing.assert_array_equal(
+            sensors[i, index.joint_velocity_sensors], reference.actuator_velocity
+        )
+        np.testing.assert_array_equal(sensors[i, index.torque_sensors], reference.actuator_force)
+    np.testing.assert_array_equal(d.qpos, reference.qpos)
+    np.testing.assert_array_equal(d.mocap_pos, reference.mocap_pos)
+    np.testing.assert_array_equal(d.qacc_warmstart, reference.qacc_warmstart)
+
+
+def test_applied_forces_set_by_a_user_act_through_the_tick():
+    """Perturbations through MjData (xfrc_applied, as robustness studies use) are kept."""
+    runs = []
+    for push in (0.0, 150.0):  # N forward on the torso
+        env = gym.make("Exoped-v0")
+        env.reset(seed=0)
+        u = env.unwrapped
+        u.data.xfrc_applied[u.index.torso_body, 0] = push
+        for _ in range(10):
+            env.step(np.zeros(3))
+        assert u.data.xfrc_applied[u.index.torso_body, 0] == push
+        runs.append(float(u.data.qpos[u.index.root_qpos[0]]))
+    assert runs[1] > runs[0] + 0.005  # m: the push moved the pelvis forward
+
+
 @pytest.mark.parametrize(
     "kwargs, match",
     [
@@ -258,6 +308,9 @@ def test_env_pickles_without_a_renderer():
     clone = pickle.loads(pickle.dumps(env.unwrapped))
     a = np.array([0.2, 0.1, -0.3])
     np.testing.assert_array_equal(clone.step(a)[0], env.unwrapped.step(a)[0])
+    # the clone watches its own MuJoCo warnings, not the original's
+    clone.data.warning[mujoco.mjtWarning.mjWARN_BADQACC].number = 1
+    assert clone._physics_error(np.zeros(3)) and not env.unwrapped._physics_error(np.zeros(3))
 
 
 def test_rgb_array_render_has_the_requested_size():

@@ -9,7 +9,7 @@ physics_dt: 0.001
 control_dt: 0.02
 step_length_range:
 - 0.0
-- 0.8
+- 1.0
 clearance_range:
 - 0.02
 - 0.2
