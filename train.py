@@ -15,13 +15,8 @@ Exit codes: 0 done, 1 bad input (the message names the key or file), 2 bad comma
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
-
-
-def _sigterm(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -57,9 +52,15 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
 
-    from exoped_rl.training import TrainingError, TrainingInterrupted, resume, train
+    from exoped_rl.training import (
+        TrainingError,
+        TrainingInterrupted,
+        interrupt_on_sigterm,
+        resume,
+        train,
+    )
 
-    signal.signal(signal.SIGTERM, _sigterm)
+    interrupt_on_sigterm()
     try:
         if config is not None:
             result = train(config, args.out, command=command)

@@ -68,6 +68,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
+    "DEFAULT_KD",
+    "DEFAULT_KI",
+    "DEFAULT_KP",
     "JOINT_NAMES",
     "PHYSICS_DT",
     "DriveParams",
@@ -95,9 +98,10 @@ PHYSICS_DT = 0.001  # s, default physics step (the model's and the PID's)
 # instability. On the MuJoCo model with the torso hung up (tests/test_model.py), a 0.5 Hz swing
 # (hip 0..46 deg, knee 0..-57 deg) is tracked to 0.16 / 0.23 deg RMS, a 1 Hz one to 1.0 / 0.7 deg
 # (~150 N m peak). To be re-tuned against the full gait.
-_KP = 4000.0  # N m/rad
-_KI = 4000.0  # N m/(rad s)
-_KD = 400.0  # N m s/rad
+#: Default joint PID gains (the env's defaults too).
+DEFAULT_KP = 4000.0  # N m/rad
+DEFAULT_KI = 4000.0  # N m/(rad s)
+DEFAULT_KD = 400.0  # N m s/rad
 
 
 def _check_positive(name: str, value: float, unit: str) -> None:
@@ -379,9 +383,9 @@ class JointPID:
 
     def __init__(
         self,
-        kp: ArrayLike = _KP,
-        ki: ArrayLike = _KI,
-        kd: ArrayLike = _KD,
+        kp: ArrayLike = DEFAULT_KP,
+        ki: ArrayLike = DEFAULT_KI,
+        kd: ArrayLike = DEFAULT_KD,
         dt: float = PHYSICS_DT,
         torque_limit: ArrayLike | None = None,
         integral_limit: ArrayLike | None = None,
@@ -522,9 +526,9 @@ class TickPID:
 
     def __init__(
         self,
-        kp: ArrayLike = _KP,
-        ki: ArrayLike = _KI,
-        kd: ArrayLike = _KD,
+        kp: ArrayLike = DEFAULT_KP,
+        ki: ArrayLike = DEFAULT_KI,
+        kd: ArrayLike = DEFAULT_KD,
         dt: float = PHYSICS_DT,
         torque_limit: ArrayLike | None = None,
         integral_limit: ArrayLike | None = None,

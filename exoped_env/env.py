@@ -26,9 +26,27 @@ from exoped_env.actions import (
     DEFAULT_STEP_TIME_RANGE,
     ActionMap,
 )
-from exoped_env.actuators import PHYSICS_DT, DriveParams, TickPID, motor_current
+from exoped_env.actuators import (
+    DEFAULT_KD,
+    DEFAULT_KI,
+    DEFAULT_KP,
+    PHYSICS_DT,
+    DriveParams,
+    TickPID,
+    motor_current,
+)
 from exoped_env.gait import DEFAULT_MIN_REMAINING, RIGHT, GaitGenerator, GaitParams, PeakMode
-from exoped_env.model import ModelIndex, PilotParams, build_model, standing_qpos
+from exoped_env.model import (
+    ANKLE_DAMPING,
+    ANKLE_STIFFNESS,
+    FRICTION,
+    SUPPORT_DAMPING,
+    SUPPORT_STIFFNESS,
+    ModelIndex,
+    PilotParams,
+    build_model,
+    standing_qpos,
+)
 from exoped_env.rewards import EffortMeasure
 
 CONTROL_DT = 0.02  # s, default control tick (50 Hz)
@@ -225,15 +243,15 @@ class ExopedEnv(gym.Env):
         step_time_range: tuple[float, float] = DEFAULT_STEP_TIME_RANGE,
         peak_mode: PeakMode = "exact",
         min_remaining: float = DEFAULT_MIN_REMAINING,
-        kp: float = 4000.0,
-        ki: float = 4000.0,
-        kd: float = 400.0,
-        ankle_stiffness: float = 800.0,
-        ankle_damping: float = 10.0,
+        kp: float = DEFAULT_KP,
+        ki: float = DEFAULT_KI,
+        kd: float = DEFAULT_KD,
+        ankle_stiffness: float = ANKLE_STIFFNESS,
+        ankle_damping: float = ANKLE_DAMPING,
         torso_support: bool = True,
-        support_stiffness: float = 3000.0,
-        support_damping: float = 300.0,
-        friction: float = 1.0,
+        support_stiffness: float = SUPPORT_STIFFNESS,
+        support_damping: float = SUPPORT_DAMPING,
+        friction: float = FRICTION,
         progress_weight: float = 1.0,
         smoothness_weight: float = 1e-5,
         smoothness_cap: float = 1e5,

@@ -93,6 +93,11 @@ from numpy.typing import ArrayLike, NDArray
 from exoped_env.actuators import JOINT_NAMES, PHYSICS_DT, DriveParams
 
 __all__ = [
+    "ANKLE_DAMPING",
+    "ANKLE_STIFFNESS",
+    "FRICTION",
+    "SUPPORT_DAMPING",
+    "SUPPORT_STIFFNESS",
     "ExoParams",
     "JointLimits",
     "LegLengths",
@@ -105,6 +110,13 @@ __all__ = [
 ]
 
 _DEG = math.pi / 180.0  # rad per degree
+
+#: Default passive ankle, torso support and foot friction (the env's defaults too).
+ANKLE_STIFFNESS = 800.0  # N m/rad
+ANKLE_DAMPING = 10.0  # N m s/rad
+SUPPORT_STIFFNESS = 3000.0  # N m/rad
+SUPPORT_DAMPING = 300.0  # N m s/rad
+FRICTION = 1.0  # foot-ground sliding friction coefficient
 
 # Collision bit masks: a pair collides if contype of one & conaffinity of the other is nonzero.
 _FLOOR_BIT = 1
@@ -506,17 +518,17 @@ def build_spec(
     exo: ExoParams | None = None,
     drive: DriveParams | None = None,
     joint_limits: JointLimits | None = None,
-    ankle_stiffness: float = 800.0,
-    ankle_damping: float = 10.0,
+    ankle_stiffness: float = ANKLE_STIFFNESS,
+    ankle_damping: float = ANKLE_DAMPING,
     torso_support: bool = True,
-    support_stiffness: float = 3000.0,
-    support_damping: float = 300.0,
+    support_stiffness: float = SUPPORT_STIFFNESS,
+    support_damping: float = SUPPORT_DAMPING,
     physics_dt: float = PHYSICS_DT,
     n_obstacles: int = 0,
     obstacle_max_height: float = 0.20,
     obstacle_depth: float = 0.10,
     obstacle_width: float = 0.60,
-    friction: float = 1.0,
+    friction: float = FRICTION,
     solver_iterations: int = 30,
     servo_gains: tuple[float, float] | None = None,
 ) -> mujoco.MjSpec:

@@ -30,6 +30,7 @@ import json
 import os
 import re
 import shutil
+import signal
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -153,6 +154,16 @@ class RunPaths:
     @property
     def tensorboard(self) -> Path:
         return self.root / "tb"
+
+
+def interrupt_on_sigterm() -> None:
+    """Make SIGTERM (a job scheduler's stop, ``kill``) raise KeyboardInterrupt like Ctrl-C,
+    so a command line stops through the same path: checkpoint saved, workers closed."""
+
+    def handler(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt
+
+    signal.signal(signal.SIGTERM, handler)
 
 
 def vecnormalize_path(model_path: Path) -> Path:

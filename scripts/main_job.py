@@ -14,13 +14,8 @@ train.py --resume, then run evaluate.py on it).
 from __future__ import annotations
 
 import argparse
-import signal
 import sys
 from pathlib import Path
-
-
-def _sigterm(signum: int, frame: object) -> None:
-    raise KeyboardInterrupt
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -45,9 +40,9 @@ def main(argv: list[str] | None = None) -> int:
     from exoped_rl.config import ConfigError
     from exoped_rl.evaluation import EvaluationError
     from exoped_rl.job import run_job
-    from exoped_rl.training import TrainingError, TrainingInterrupted
+    from exoped_rl.training import TrainingError, TrainingInterrupted, interrupt_on_sigterm
 
-    signal.signal(signal.SIGTERM, _sigterm)
+    interrupt_on_sigterm()
     try:
         result = run_job(args.config, out=args.out, overrides=args.overrides, command=command)
     except (ConfigError, EvaluationError, TrainingError) as e:
