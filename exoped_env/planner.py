@@ -88,18 +88,16 @@ _BUMP_DERIVATIVES = np.stack(
 )  # (7 powers, 3): b, b', b'' of tau^3 (tau - 1)^3
 _BUMP_WEIGHT = 1440.0  # t^6 coefficient of the optimal y is k / 1440 (eq. 15 integrated)
 
-# Peak search (peak_weight_from_state): a fixed grid in tau, then one parabolic step.
+# Peak search (peak_weight_from_state): a fixed grid in tau, then a Newton step.
 _PEAK_GRID_SIZE = 257
 # tau = sin^2(pi u / 2) on a uniform grid in u: points crowd near both ends (spacing
 # ~4e-5 there), where a bump that peaks just after now or just before t_f is resolved.
 _PEAK_U = np.linspace(0.0, 1.0, _PEAK_GRID_SIZE)
-_PEAK_U_SPACING = 1.0 / (_PEAK_GRID_SIZE - 1)
 _PEAK_TAU = np.sin(0.5 * np.pi * _PEAK_U) ** 2
 _PEAK_TAU_POWERS = np.ascontiguousarray((_PEAK_TAU[:, None] ** _POWERS).T)  # (7, grid)
 # 1 / (tau^3 (tau - 1)^3) at the interior grid points (the bump is < 0 there, 0 at the ends)
 _PEAK_INVERSE_BUMP = 1.0 / (_PEAK_TAU[1:-1] ** 3 * (_PEAK_TAU[1:-1] - 1.0) ** 3)
-_NEIGHBOURS = np.array([-1, 0, 1])
-_PEAK_NEWTON_STEPS = 1  # from the parabola's vertex
+_PEAK_NEWTON_STEPS = 1  # from the best grid point (2 agree with 1 to ~1e-8 of k)
 _PEAK_RTOL = 1e-3  # accepted peak error, relative to y_peak - min(y_now, y_final)
 
 
@@ -411,11 +409,11 @@ def peak_weight_from_state(
     Generalises eq. (20, k) to an arbitrary current state (e.g. when the clearance changes
     mid-swing). y is affine in k, y = a(tau) + k b(tau) with b <= 0, so the peak is convex
     and non-increasing in k <= 0 and the answer is k* = max over tau of
-    (y_peak - a) / b. That maximum is taken on a fixed grid of 257 points in tau, and the
-    ratio is then evaluated exactly at the vertex of the parabola through the best grid
-    point and its two neighbours: the ratio is stationary at its maximum, so the vertex's
-    error in tau costs only its square (k within ~1e-7 relative, the peak within ~1e-7 of
-    its rise). All of it is vectorised: a fixed number of array operations, no loops.
+    (y_peak - a) / b. That maximum is taken on a fixed grid of 257 points in tau (crowded
+    near both ends), then polished by a Newton step on the ratio's stationarity condition:
+    the ratio is stationary at its maximum, so the remaining error in tau costs only its
+    square (k within ~1e-8 relative, the peak within ~3e-7 of its rise). All of it is
+    vectorised: a fixed number of array operations, no loops.
 
     Parameters
     ----------
@@ -432,7 +430,7 @@ def peak_weight_from_state(
     -------
     PeakWeight
         ``k`` (m/s^6, <= 0) with the peak within 0.1 % of ``y_peak - min(y_now, y_final)``
-        (in practice ~1e-7 or better), and ``reachable``, False where even k = 0 overshoots
+        (in practice ~3e-7 or better), and ``reachable``, False where even k = 0 overshoots
         ``y_peak`` by more than that. k = 0 wherever k = 0 already peaks at or above
         ``y_peak``: the smallest bump that does the job.
     """
@@ -468,17 +466,13 @@ def _peak_weight(
     reachable = peak_without_bump <= y_peak + tolerance
 
     # k* = max over tau of r = (y_peak - a) / b, in units of k T^6 / 1440 (metres): on the
-    # interior grid, then from the vertex of the parabola through the best point and its
-    # neighbours by Newton steps on r'(tau) = 0, i.e. N = a' b + (y_peak - a) b' = 0. r is
-    # stationary at its maximum, so an error of d in tau costs only O(d^2) of k.
+    # interior grid, then from the best grid point by Newton steps on r'(tau) = 0, i.e.
+    # N = a' b + (y_peak - a) b' = 0, kept inside the two neighbouring cells (where b < 0).
+    # r is stationary at its maximum, so an error of d in tau costs only O(d^2) of k.
     ratio = (y_peak[:, None] - on_grid[:, 1:-1]) * _PEAK_INVERSE_BUMP
     best = np.minimum(np.maximum(ratio.argmax(-1), 1), _PEAK_GRID_SIZE - 4)
-    rows = np.arange(best.shape[0])[:, None]
-    low, mid, high = ratio[rows, best[:, None] + _NEIGHBOURS].T
-    curvature = low - 2.0 * mid + high
-    concave = curvature < 0.0
-    shift = np.where(concave, 0.5 * (low - high) / np.where(concave, curvature, -1.0), 0.0)
-    tau = np.sin((0.5 * np.pi) * (_PEAK_U[best + 1] + _PEAK_U_SPACING * shift)) ** 2
+    mid = ratio[np.arange(best.shape[0]), best]
+    tau = _PEAK_TAU[best + 1]
     lowest, highest = _PEAK_TAU[best], _PEAK_TAU[best + 2]  # Newton stays in the two cells
     derivatives = (rest @ _DERIVATIVES).reshape(-1, 7, 3)  # a, a', a'' in tau
     for _ in range(_PEAK_NEWTON_STEPS):
