@@ -6,7 +6,8 @@ dataclasses below::
     algo: ppo                  # ppo | sac | td3
     seed: 0
     total_timesteps: 1000000
-    env:        EnvConfig       (id, kwargs_file, kwargs, n_envs, vec_env, max_episode_steps)
+    env:        EnvConfig       (id, kwargs_file, kwargs, n_envs, vec_env, max_episode_steps,
+                                 residual: ResidualConfig (base, scale) or null)
     normalize:  NormalizeConfig (VecNormalize of observations and rewards)
     policy:     PolicyConfig    (network of the SB3 MlpPolicy)
     hyperparams: PPOParams | SACParams | TD3Params (chosen by ``algo``)
@@ -118,6 +119,23 @@ def _range(
 
 
 @dataclass(frozen=True)
+class ResidualConfig:
+    """Train a correction of a baseline's actions (``exoped_rl.residual``): the env gets
+    ``clip(baseline + scale * agent, -1, 1)``."""
+
+    base: str  # a baseline spec of policies/, e.g. obstacle_aware or constant:step_length=0.8
+    scale: float = field(default=0.3, metadata=_range(0.0, 2.0, low_open=True))
+
+    def __post_init__(self) -> None:
+        from policies import parse_baseline
+
+        try:
+            parse_baseline(self.base)
+        except ValueError as e:
+            raise ConfigError(f"env.residual.base: {e}") from None
+
+
+@dataclass(frozen=True)
 class EnvConfig:
     """The environment: id, constructor kwargs, and how many run in parallel."""
 
@@ -127,6 +145,7 @@ class EnvConfig:
     n_envs: int = field(default=2, metadata=_range(1, 64))
     vec_env: Literal["subproc", "dummy"] = "subproc"
     max_episode_steps: int | None = field(default=None, metadata=_range(1))
+    residual: ResidualConfig | None = None  # None: the agent's actions go to the env as they are
 
 
 @dataclass(frozen=True)
@@ -356,6 +375,9 @@ def _convert(hint: Any, value: Any, key: str, meta: Mapping[str, Any]) -> Any:
             if type(None) in options:
                 return None
             raise ConfigError(f"{key} must be {_describe(hint)}, got null")
+        sections = [o for o in options if dataclasses.is_dataclass(o)]
+        if isinstance(value, Mapping) and len(sections) == 1:  # a section: its own errors
+            return _convert(sections[0], value, key, meta)
         errors = []
         for option in options:
             if option is type(None):
@@ -595,8 +617,14 @@ def resolved_env_kwargs(env_id: str, kwargs: Mapping[str, Any]) -> dict[str, Any
     return out
 
 
-def validate_env(env_id: str, kwargs: Mapping[str, Any], max_episode_steps: int | None) -> None:
-    """Build the env once so that its own argument checks fail now, naming the argument."""
+def validate_env(
+    env_id: str,
+    kwargs: Mapping[str, Any],
+    max_episode_steps: int | None,
+    residual: ResidualConfig | None = None,
+) -> None:
+    """Build the env (and its residual baseline) once so that their own argument checks
+    fail now, naming the argument."""
     import gymnasium as gym
 
     import exoped_env  # noqa: F401
@@ -605,6 +633,13 @@ def validate_env(env_id: str, kwargs: Mapping[str, Any], max_episode_steps: int 
         env = gym.make(env_id, max_episode_steps=max_episode_steps, **kwargs)
     except (ValueError, TypeError) as e:
         raise ConfigError(f"env.kwargs: {e}") from None
+    if residual is not None:
+        from exoped_rl.residual import ResidualAction
+
+        try:
+            env = ResidualAction(env, residual.base, residual.scale)
+        except ValueError as e:
+            raise ConfigError(f"env.residual: {e}") from None
     env.close()
 
 
@@ -651,7 +686,9 @@ def load_config(
     kwargs = check_env_kwargs(config.env.id, config.env.kwargs)
     config = dataclasses.replace(config, env=dataclasses.replace(config.env, kwargs=kwargs))
     if check_env:
-        validate_env(config.env.id, config.env.kwargs, config.env.max_episode_steps)
+        validate_env(
+            config.env.id, config.env.kwargs, config.env.max_episode_steps, config.env.residual
+        )
     return config
 
 

@@ -36,6 +36,7 @@ import numpy as np
 
 from exoped_env.actuators import electrical_power
 from exoped_rl.config import ConfigError, check_env_kwargs, config_from_dict, load_yaml
+from exoped_rl.residual import ResidualPolicy
 from policies import is_baseline, make_baseline
 
 #: Metric -> (unit, description), in table order.
@@ -96,6 +97,7 @@ class LoadedPolicy:
     env_kwargs: dict[str, Any] | None = None  # a run's env kwargs (None: unknown)
     run_dir: Path | None = None
     notes: list[str] = field(default_factory=list)
+    residual: Any = None  # a run's ResidualConfig: the model corrects that baseline
 
 
 class NormalizedModel:
@@ -219,9 +221,11 @@ def resolve_policy(spec: str, env: gym.Env, env_id: str, which: str = "best") ->
             raise EvaluationError(f"model file {model_path} not found")
         env_kwargs = None
         trained_on = None
+        residual = None
         if run_dir is not None:
             config = _run_config(run_dir)
             trained_on = config.env.id
+            residual = config.env.residual
             if trained_on != env_id:
                 raise EvaluationError(
                     f"{spec} was trained on {trained_on}, not {env_id} (use --env {trained_on})"
@@ -235,8 +239,18 @@ def resolve_policy(spec: str, env: gym.Env, env_id: str, which: str = "best") ->
                 )
         model = load_model(model_path, shape)
         label = _label_of(path, run_dir, model_path)
+        if residual is not None:
+            notes = [*notes, f"residual on {residual.base} (scale {residual.scale:g})"]
         return LoadedPolicy(
-            label, "model", str(model_path), model, trained_on, env_kwargs, run_dir, notes
+            label,
+            "model",
+            str(model_path),
+            model,
+            trained_on,
+            env_kwargs,
+            run_dir,
+            notes,
+            residual,
         )
     if is_baseline(spec):
         try:
@@ -518,6 +532,9 @@ def evaluate(
     for p in loaded:
         if p.kind == "baseline":
             p.policy = make_baseline(p.source, env)
+        elif p.residual is not None:  # a residual run acts through its baseline
+            base = make_baseline(p.residual.base, env)
+            p.policy = ResidualPolicy(p.policy, base, p.residual.scale)
     seeds = [seed + i for i in range(episodes)]
     results: dict[str, Any] = {
         "env_id": env_id,

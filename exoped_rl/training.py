@@ -51,6 +51,7 @@ from exoped_rl.config import (
     OWN_HYPERPARAMS,
     Config,
     ConfigError,
+    ResidualConfig,
     TD3Params,
     apply_overrides,
     check_env_kwargs,
@@ -63,6 +64,7 @@ from exoped_rl.config import (
 )
 from exoped_rl.envs import make_env
 from exoped_rl.provenance import package_versions
+from exoped_rl.residual import ResidualAction
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 ACTIVATIONS = {
@@ -178,7 +180,9 @@ def make_vec_env(
     """Monitored vector env of ``config.env`` (env ``i`` seeded ``seed + i``), unnormalised."""
     n = config.env.n_envs if n_envs is None else n_envs
     kind = config.env.vec_env if vec_env is None else vec_env
-    factory = _EnvFactory(config.env.id, dict(config.env.kwargs), config.env.max_episode_steps)
+    factory = _EnvFactory(
+        config.env.id, dict(config.env.kwargs), config.env.max_episode_steps, config.env.residual
+    )
     cls = SubprocVecEnv if kind == "subproc" else DummyVecEnv
     return sb3_make_vec_env(factory, n_envs=n, seed=seed, vec_env_cls=cls)
 
@@ -186,11 +190,21 @@ def make_vec_env(
 class _EnvFactory:
     """Picklable ``() -> env`` for (subprocess) vector envs."""
 
-    def __init__(self, env_id: str, kwargs: dict[str, Any], max_episode_steps: int | None):
+    def __init__(
+        self,
+        env_id: str,
+        kwargs: dict[str, Any],
+        max_episode_steps: int | None,
+        residual: ResidualConfig | None = None,
+    ):
         self.env_id, self.kwargs, self.max_episode_steps = env_id, kwargs, max_episode_steps
+        self.residual = residual
 
     def __call__(self) -> gym.Env:
-        return make_env(self.env_id, self.kwargs, self.max_episode_steps)
+        env = make_env(self.env_id, self.kwargs, self.max_episode_steps)
+        if self.residual is not None:
+            env = ResidualAction(env, self.residual.base, self.residual.scale)
+        return env
 
 
 def _normalized(config: Config, venv: VecEnv, training: bool) -> VecEnv:
@@ -512,7 +526,9 @@ def resume(
     found = list_checkpoints(paths.checkpoints)
     if not found:
         raise TrainingError(f"{paths.root} has no checkpoint to resume from")
-    validate_env(config.env.id, config.env.kwargs, config.env.max_episode_steps)
+    validate_env(
+        config.env.id, config.env.kwargs, config.env.max_episode_steps, config.env.residual
+    )
     if changed:
         paths.config.write_text(dump_yaml(to_dict(config)))
     _append_command(paths, command)

@@ -1,0 +1,95 @@
+"""Residual policies: a learned correction on top of a baseline controller.
+
+The agent's action ``a`` in [-1, 1]^3 corrects the action ``b`` a baseline of ``policies/``
+takes on the same observation; the env receives
+
+    clip(b + scale * a, -1, 1)
+
+(residual reinforcement learning: Silver et al. 2018, "Residual Policy Learning"; Johannink
+et al. 2019, "Residual Reinforcement Learning for Robot Control"). Training starts from the
+baseline's behaviour — a gait that already walks — and learns what the hand-written rule
+misses. With ``a = 0`` the composition is the baseline, exactly.
+
+``ResidualAction`` wraps an env for training (the agent acts through it); ``ResidualPolicy``
+wraps a trained model for evaluation on the plain env. Both call :func:`compose`.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+
+from policies import make_baseline
+
+MAX_SCALE = 2.0  # a residual of scale 2 can reach any action from any baseline action
+
+
+def check_scale(scale: Any) -> float:
+    """The residual scale as a float in (0, MAX_SCALE], or ValueError naming it."""
+    if isinstance(scale, bool) or not isinstance(scale, int | float):
+        raise ValueError(f"residual scale must be a number in (0, {MAX_SCALE}], got {scale!r}")
+    if not (math.isfinite(scale) and 0.0 < scale <= MAX_SCALE):
+        raise ValueError(f"residual scale must be in (0, {MAX_SCALE}], got {scale!r}")
+    return float(scale)
+
+
+def compose(base: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
+    """``clip(base + scale * residual, -1, 1)``; a non-finite residual stays non-finite, so
+    the env rejects it with its own ValueError."""
+    residual = np.asarray(residual, dtype=np.float64)
+    out = np.asarray(base, dtype=np.float64) + scale * residual
+    finite = np.isfinite(out)
+    return np.where(finite, np.clip(out, -1.0, 1.0), out).astype(np.float32)
+
+
+class ResidualAction(gym.Wrapper):
+    """The agent's action is a correction of ``base``'s (a baseline spec of ``policies``).
+
+    ``info["base_action"]`` holds the baseline's action of each step.
+    """
+
+    def __init__(self, env: gym.Env, base: str, scale: float) -> None:
+        super().__init__(env)
+        self.scale = check_scale(scale)
+        self.base_spec = base
+        self.base = make_baseline(base, env)
+        self._obs: np.ndarray | None = None
+        self._start = True
+
+    def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
+        obs, info = self.env.reset(**kwargs)
+        self._obs, self._start = obs, True
+        return obs, info
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        if self._obs is None:
+            raise gym.error.ResetNeeded("call reset() before step()")
+        base, _ = self.base.predict(self._obs, episode_start=np.array([self._start]))
+        self._start = False
+        obs, reward, terminated, truncated, info = self.env.step(compose(base, action, self.scale))
+        info["base_action"] = base
+        self._obs = obs
+        return obs, reward, terminated, truncated, info
+
+
+class ResidualPolicy:
+    """A trained residual model and its baseline as one policy with SB3's ``predict()``."""
+
+    def __init__(self, model: Any, base: Any, scale: float) -> None:
+        self.model, self.base, self.scale = model, base, check_scale(scale)
+
+    def predict(
+        self,
+        observation: np.ndarray,
+        state: Any = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, Any]:
+        base, _ = self.base.predict(observation, episode_start=episode_start)
+        residual, state = self.model.predict(
+            observation, state=state, episode_start=episode_start, deterministic=deterministic
+        )
+        return compose(base, residual, self.scale), state
