@@ -125,6 +125,8 @@ class ResidualConfig:
 
     base: str  # a baseline spec of policies/, e.g. obstacle_aware or constant:step_length=0.8
     scale: float = field(default=0.3, metadata=_range(0.0, 2.0, low_open=True))
+    # of the step time (None: scale); a change of ts re-plans the stride, so keep it small
+    step_time_scale: float | None = field(default=None, metadata=_range(0.0, 2.0, low_open=True))
 
     def __post_init__(self) -> None:
         from policies import parse_baseline
@@ -637,7 +639,7 @@ def validate_env(
         from exoped_rl.residual import ResidualAction
 
         try:
-            env = ResidualAction(env, residual.base, residual.scale)
+            env = ResidualAction(env, residual.base, residual.scale, residual.step_time_scale)
         except ValueError as e:
             raise ConfigError(f"env.residual: {e}") from None
     env.close()

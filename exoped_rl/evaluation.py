@@ -240,7 +240,10 @@ def resolve_policy(spec: str, env: gym.Env, env_id: str, which: str = "best") ->
         model = load_model(model_path, shape)
         label = _label_of(path, run_dir, model_path)
         if residual is not None:
-            notes = [*notes, f"residual on {residual.base} (scale {residual.scale:g})"]
+            scale = f"scale {residual.scale:g}"
+            if residual.step_time_scale is not None:
+                scale += f", step time {residual.step_time_scale:g}"
+            notes = [*notes, f"residual on {residual.base} ({scale})"]
         return LoadedPolicy(
             label,
             "model",
@@ -534,7 +537,7 @@ def evaluate(
             p.policy = make_baseline(p.source, env)
         elif p.residual is not None:  # a residual run acts through its baseline
             base = make_baseline(p.residual.base, env)
-            p.policy = ResidualPolicy(p.policy, base, p.residual.scale)
+            p.policy = ResidualPolicy(p.policy, base, p.residual.scale, p.residual.step_time_scale)
     seeds = [seed + i for i in range(episodes)]
     results: dict[str, Any] = {
         "env_id": env_id,

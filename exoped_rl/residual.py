@@ -3,12 +3,17 @@
 The agent's action ``a`` in [-1, 1]^3 corrects the action ``b`` a baseline of ``policies/``
 takes on the same observation; the env receives
 
-    clip(b + scale * a, -1, 1)
+    clip(b + scale * a, -1, 1),   scale = (s, s, s_t)
 
 (residual reinforcement learning: Silver et al. 2018, "Residual Policy Learning"; Johannink
 et al. 2019, "Residual Reinforcement Learning for Robot Control"). Training starts from the
 baseline's behaviour — a gait that already walks — and learns what the hand-written rule
 misses. With ``a = 0`` the composition is the baseline, exactly.
+
+``s`` scales the step length and clearance, ``s_t`` the step time: a change of ts re-plans
+the whole stride, so tick-to-tick noise in it costs far more jerk and effort than noise in
+Ls or Hs (obstacle_aware with noise of std 0.11 on one action at a time, seeds 0-1: about
+-190 of return from ts, -80 from Ls, -25 from Hs per 20 s episode).
 
 ``ResidualAction`` wraps an env for training (the agent acts through it); ``ResidualPolicy``
 wraps a trained model for evaluation on the plain env. Both call :func:`compose`.
@@ -36,9 +41,16 @@ def check_scale(scale: Any) -> float:
     return float(scale)
 
 
-def compose(base: np.ndarray, residual: np.ndarray, scale: float) -> np.ndarray:
-    """``clip(base + scale * residual, -1, 1)``; a non-finite residual stays non-finite, so
-    the env rejects it with its own ValueError."""
+def scales(scale: float, step_time_scale: float | None = None) -> np.ndarray:
+    """The per-action scale (Ls, Hs, ts): ``scale`` everywhere unless ``step_time_scale``."""
+    s = check_scale(scale)
+    st = s if step_time_scale is None else check_scale(step_time_scale)
+    return np.array([s, s, st])
+
+
+def compose(base: np.ndarray, residual: np.ndarray, scale: float | np.ndarray) -> np.ndarray:
+    """``clip(base + scale * residual, -1, 1)`` (``scale`` a number or one per action); a
+    non-finite residual stays non-finite, so the env rejects it with its own ValueError."""
     residual = np.asarray(residual, dtype=np.float64)
     out = np.asarray(base, dtype=np.float64) + scale * residual
     finite = np.isfinite(out)
@@ -51,9 +63,11 @@ class ResidualAction(gym.Wrapper):
     ``info["base_action"]`` holds the baseline's action of each step.
     """
 
-    def __init__(self, env: gym.Env, base: str, scale: float) -> None:
+    def __init__(
+        self, env: gym.Env, base: str, scale: float, step_time_scale: float | None = None
+    ) -> None:
         super().__init__(env)
-        self.scale = check_scale(scale)
+        self.scale = scales(scale, step_time_scale)
         self.base_spec = base
         self.base = make_baseline(base, env)
         self._obs: np.ndarray | None = None
@@ -78,8 +92,11 @@ class ResidualAction(gym.Wrapper):
 class ResidualPolicy:
     """A trained residual model and its baseline as one policy with SB3's ``predict()``."""
 
-    def __init__(self, model: Any, base: Any, scale: float) -> None:
-        self.model, self.base, self.scale = model, base, check_scale(scale)
+    def __init__(
+        self, model: Any, base: Any, scale: float, step_time_scale: float | None = None
+    ) -> None:
+        self.model, self.base = model, base
+        self.scale = scales(scale, step_time_scale)
 
     def predict(
         self,

@@ -203,7 +203,8 @@ class _EnvFactory:
     def __call__(self) -> gym.Env:
         env = make_env(self.env_id, self.kwargs, self.max_episode_steps)
         if self.residual is not None:
-            env = ResidualAction(env, self.residual.base, self.residual.scale)
+            r = self.residual
+            env = ResidualAction(env, r.base, r.scale, r.step_time_scale)
         return env
 
 
