@@ -1,5 +1,9 @@
 # PPO on level ground (Exoped-v0): the default training config.
 #   python train.py --config configs/ppo_exoped.yaml
+# Exploration by generalized state-dependent noise (gSDE), re-sampled every 50 ticks (1 s,
+# about one stride), instead of fresh Gaussian noise every tick: the gait parameters are
+# re-chosen every 20 ms and tick-to-tick noise costs jerk (reward_smoothness) and falls
+# while the planner smooths it away. log_std_init -2.5: action std about 0.4 at the start.
 algo: ppo
 seed: 0
 total_timesteps: 2000000
@@ -19,18 +23,20 @@ normalize:
 policy:
   net_arch: {pi: [128, 128], vf: [128, 128]}
   activation_fn: tanh
-  log_std_init: -0.5
+  log_std_init: -2.5
 hyperparams:
   learning_rate: 3.0e-4
-  n_steps: 1024
+  n_steps: 2048
   batch_size: 256
   n_epochs: 10
-  gamma: 0.99
+  gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
+  use_sde: true
+  sde_sample_freq: 50
 train:
   checkpoint_freq: 50000
   keep_checkpoints: 3

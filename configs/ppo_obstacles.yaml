@@ -1,5 +1,10 @@
 # PPO on the obstacle course (ExopedObstacles-v0).
 #   python train.py --config configs/ppo_obstacles.yaml
+# Exploration by generalized state-dependent noise (gSDE), re-sampled every 50 ticks (1 s,
+# about one stride), instead of fresh Gaussian noise every tick: the gait parameters are
+# re-chosen every 20 ms and the planner smooths away tick-to-tick noise (it explores little)
+# while it pays for it in jerk (reward_smoothness) and falls. log_std_init -2.5 gives an
+# action std of about 0.4 at the start; gamma 0.995 (4 s) values getting past an obstacle.
 algo: ppo
 seed: 0
 total_timesteps: 1000000
@@ -19,18 +24,20 @@ normalize:
 policy:
   net_arch: {pi: [128, 128], vf: [128, 128]}
   activation_fn: tanh
-  log_std_init: -0.5
+  log_std_init: -2.5
 hyperparams:
   learning_rate: 3.0e-4
-  n_steps: 1024
+  n_steps: 2048
   batch_size: 256
   n_epochs: 10
-  gamma: 0.99
+  gamma: 0.995
   gae_lambda: 0.95
   clip_range: 0.2
   ent_coef: 0.0
   vf_coef: 0.5
   max_grad_norm: 0.5
+  use_sde: true
+  sde_sample_freq: 50
 train:
   checkpoint_freq: 50000
   keep_checkpoints: 3
