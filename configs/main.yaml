@@ -2,9 +2,9 @@
 # against the baselines and write the report with plots.
 #   python scripts/main_job.py --config configs/main.yaml
 train:
-  config: ppo_exoped.yaml            # relative to this file
+  config: ppo_exoped_residual.yaml   # relative to this file: residual PPO on the best constant gait
   overrides:
-    total_timesteps: 200000          # about 6-8 min on 2 cores
+    total_timesteps: 200000          # about 7-8 min on 2 cores
     train.checkpoint_freq: 20000
     train.eval_freq: 20000
 evaluate:
