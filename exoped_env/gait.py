@@ -198,7 +198,6 @@ class GaitGenerator:
         self._k = np.zeros(3)
         self._peaked = np.zeros(3, dtype=bool)
         self._unreachable = False
-        self._last_y_targets: tuple[float, ...] | None = None
         # ((params, t_end), targets, k) of the last plan of this stride, reused while equal
         self._planned: tuple[tuple[GaitParams, float], np.ndarray, np.ndarray] | None = None
 
@@ -398,11 +397,7 @@ class GaitGenerator:
         if self.peak_mode == "paper":
             self._k = planner.peak_weight(t_end - self._t0, self._y0, y_peak, y_final, "paper")
             return self._k
-        targets = (*y_peak.tolist(), *y_final.tolist(), t_end)
-        if targets == self._last_y_targets:
-            return self._k
-        self._last_y_targets = targets
-        replan = ~self._peaked
+        replan = ~self._peaked  # (plan() reuses k itself while parameters and end hold)
         if replan.all():
             k, reachable = planner._peak_weight(
                 self._state[_Y], y_peak, y_final, np.float64(t_end - self._time)

@@ -457,7 +457,11 @@ def _peak_weight(
     y_now = state[:, 0]
     # a(tau), the k = 0 part, as coefficients of tau^0..tau^6: the quintic of
     # (y, ydot T, yddot T^2) now to (y_final, 0, 0) at t_f (rows 0-3 of the basis).
-    scaled = state * np.asarray(remaining)[..., None] ** _DERIVATIVE_ORDERS
+    if remaining.ndim:
+        scaled = state * remaining[..., None] ** _DERIVATIVE_ORDERS
+    else:
+        t = float(remaining)
+        scaled = state * np.array((1.0, t, t * t))
     rest = scaled @ _POSITION_BASIS[:3] + (y_final - y_now)[:, None] * _POSITION_BASIS[3]
     on_grid = rest @ _PEAK_TAU_POWERS
     # The end points are exact (and unaffected by k): y_now now, y_final at t_f.
