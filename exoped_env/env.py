@@ -3,8 +3,9 @@
 The only module that joins the planner, kinematics and PID with MuJoCo and Gymnasium:
 
     action -> ActionMap -> GaitParams -> GaitGenerator.plan (one tick of references at once)
-           -> joint references (clamped to the joint limits) -> JointPID at the physics rate
-           -> MuJoCo -> observation, reward terms
+           -> joint references (clamped to the joint limits) -> PID at the physics rate
+              (TickPID's command; P, D and torque limit in MuJoCo's servo actuators)
+           -> MuJoCo (one rollout call per tick) -> observation, reward terms
 """
 
 from __future__ import annotations
