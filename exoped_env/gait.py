@@ -398,21 +398,13 @@ class GaitGenerator:
             self._k = planner.peak_weight(t_end - self._t0, self._y0, y_peak, y_final, "paper")
             return self._k
         replan = ~self._peaked  # (plan() reuses k itself while parameters and end hold)
-        if replan.all():
-            k, reachable = planner._peak_weight(
-                self._state[_Y], y_peak, y_final, np.float64(t_end - self._time)
-            )
-            self._k = k
-        elif replan.any():
-            k, reachable = planner._peak_weight(
-                self._state[_Y][replan],
-                y_peak[replan],
-                y_final[replan],
-                np.float64(t_end - self._time),
-            )
-            self._k[replan] = k
-        else:
+        if not replan.any():
             return self._k
+        rows = slice(None) if replan.all() else replan  # a view when every row is solved
+        k, reachable = planner._peak_weight(
+            self._state[_Y][rows], y_peak[rows], y_final[rows], np.float64(t_end - self._time)
+        )
+        self._k[rows] = k
         swing_row = _RIGHT_ANKLE if self._swing == RIGHT else _LEFT_ANKLE
         if replan[swing_row]:
             self._unreachable = not bool(reachable[int(np.count_nonzero(replan[:swing_row]))])
