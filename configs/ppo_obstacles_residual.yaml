@@ -4,9 +4,13 @@
 # walks and crosses, so exploration costs few falls; the agent learns what the hand-written
 # landing rule misses.
 #   python train.py --config configs/ppo_obstacles_residual.yaml
+# Model selection (fixed before the run that README reports as run 3): the best of 20
+# evaluations, each 20 episodes on held-out seeds (1000000+), is the model that is tested on
+# seeds 0-19. Runs 1 and 2 chose on 5 episodes per evaluation, which proved too noisy.
+# 999,424 = 244 PPO rollouts of 2 x 2048 steps: training ends inside the 1M budget.
 algo: ppo
-seed: 0
-total_timesteps: 1000000
+seed: 1
+total_timesteps: 999424
 env:
   id: ExopedObstacles-v0
   kwargs_file: env/exoped_obstacles.yaml
@@ -41,7 +45,7 @@ train:
   checkpoint_freq: 50000
   keep_checkpoints: 3
   eval_freq: 50000
-  eval_episodes: 5
+  eval_episodes: 20
   eval_seed: 1000000
   progress_bar: true
   device: cpu
