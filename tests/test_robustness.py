@@ -26,7 +26,7 @@ import mujoco
 import numpy as np
 import psutil
 import pytest
-from hypothesis import HealthCheck, event, given, settings
+from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 import exoped_env  # noqa: F401  (registers the ids)
@@ -184,7 +184,9 @@ def _assert_c2(env: gym.Env, schedule: list[Tick | None], late: float = 0.0) -> 
     The largest jumps are compared over sliding windows of two blocks of at least
     ``WINDOW`` physics steps each (a block is one tick by default): a stride may end just
     after a sample, and the coordinate that lands then moves for the same sliver of time
-    in a coarse and in a fine step, so a window needs the steps before it too. Fine jumps
+    in a coarse and in a fine step, so a window needs the steps before it too: each window
+    also holds the last physics step before it (a block can start with such a sliver, as
+    the stride ended 17.5 us into a tick, found by hypothesis on 2026-12-12). Fine jumps
     that are negligible (``MOVING``, or below ``STILL`` of that coordinate's largest) are
     not compared: where the jerk passes through zero inside a step, a tiny acceleration
     change can shrink by less than the step. Windows with a tick that started less than
@@ -226,10 +228,16 @@ def _assert_c2(env: gym.Env, schedule: list[Tick | None], late: float = 0.0) -> 
             (k, np.concatenate(c).max(0), np.concatenate(f).max(0), is_late)
             for k, c, f, is_late in blocks
         ]
+        # the last physics step before each block (coarse, and its FINE fine steps): a
+        # window that starts with a landing sliver compares it with the step before it
+        before = [(np.zeros(6), np.zeros(6))] + [
+            (c[-1][-1], f[-1][-FINE:].max(0)) for _, c, f, _ in blocks[:-1]
+        ]
         pairs = zip(maxima[:-1], maxima[1:], strict=True) if len(maxima) > 1 else [maxima * 2]
-        for (k, c0, f0, late0), (_, c1, f1, late1) in pairs:
+        for ((k, c0, f0, late0), (_, c1, f1, late1)), (cb, fb) in zip(pairs, before):
             if not (late0 or late1):
-                windows.append((k, np.maximum(c0, c1), np.maximum(f0, f1)))
+                coarse = np.maximum(cb, np.maximum(c0, c1))
+                windows.append((k, coarse, np.maximum(fb, np.maximum(f0, f1))))
     if not windows:
         return
     largest = np.max([fine_jump for _, _, fine_jump in windows], axis=0)
@@ -251,13 +259,14 @@ def _assert_c2(env: gym.Env, schedule: list[Tick | None], late: float = 0.0) -> 
     max_examples=50,
     deadline=None,
     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large],
-    # The same 50 examples on every run, so that CI does not turn on luck. A random run on
-    # 2026-12-12 found [('hold', (-1, -1, -0.99999), 27)] on ExopedObstacles-v0: the stride
-    # lands 17.5 us after a sample at the start of the last tick, and the last window of
-    # _assert_c2 lacks the steps before that sliver (reproduced with the code of 4a13d76 too:
-    # a limit of the check, not of the planner, whose plan there is C2 with ratio 7.9).
+    # The same 50 examples on every run, so that CI does not turn on luck (random runs are
+    # for hunting: see the example below, which one found).
     derandomize=True,
 )
+# Found by a random run on 2026-12-12: the stride lands 17.5 us into the last tick, so the
+# last window of _assert_c2 held only that sliver (equal coarse and fine jumps, ratio 1)
+# until windows got the step before them; the plan itself is C2 there.
+@example(segments=[("hold", (-1.0, -1.0, -0.99999), 27)], dtype=np.float64, seed=0)
 @given(
     segments=st.lists(segment, min_size=1, max_size=6),
     dtype=st.sampled_from([np.float32, np.float64]),
