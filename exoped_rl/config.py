@@ -136,6 +136,12 @@ class ResidualConfig:
         except ValueError as e:
             raise ConfigError(f"env.residual.base: {e}") from None
 
+    def wrap(self, env: Any) -> Any:
+        """``env`` wrapped in the ``ResidualAction`` these settings describe."""
+        from exoped_rl.residual import ResidualAction
+
+        return ResidualAction(env, self.base, self.scale, self.step_time_scale)
+
 
 @dataclass(frozen=True)
 class EnvConfig:
@@ -636,10 +642,8 @@ def validate_env(
     except (ValueError, TypeError) as e:
         raise ConfigError(f"env.kwargs: {e}") from None
     if residual is not None:
-        from exoped_rl.residual import ResidualAction
-
         try:
-            env = ResidualAction(env, residual.base, residual.scale, residual.step_time_scale)
+            env = residual.wrap(env)
         except ValueError as e:
             raise ConfigError(f"env.residual: {e}") from None
     env.close()

@@ -64,7 +64,6 @@ from exoped_rl.config import (
 )
 from exoped_rl.envs import make_env
 from exoped_rl.provenance import package_versions
-from exoped_rl.residual import ResidualAction
 
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {"ppo": PPO, "sac": SAC, "td3": TD3}
 ACTIVATIONS = {
@@ -202,10 +201,7 @@ class _EnvFactory:
 
     def __call__(self) -> gym.Env:
         env = make_env(self.env_id, self.kwargs, self.max_episode_steps)
-        if self.residual is not None:
-            r = self.residual
-            env = ResidualAction(env, r.base, r.scale, r.step_time_scale)
-        return env
+        return env if self.residual is None else self.residual.wrap(env)
 
 
 def _normalized(config: Config, venv: VecEnv, training: bool) -> VecEnv:

@@ -233,8 +233,11 @@ def _assert_c2(env: gym.Env, schedule: list[Tick | None], late: float = 0.0) -> 
         before = [(np.zeros(6), np.zeros(6))] + [
             (c[-1][-1], f[-1][-FINE:].max(0)) for _, c, f, _ in blocks[:-1]
         ]
-        pairs = zip(maxima[:-1], maxima[1:], strict=True) if len(maxima) > 1 else [maxima * 2]
-        for ((k, c0, f0, late0), (_, c1, f1, late1)), (cb, fb) in zip(pairs, before):
+        if len(maxima) > 1:
+            pairs = list(zip(maxima[:-1], maxima[1:], before[:-1], strict=True))
+        else:
+            pairs = [(*maxima, *maxima, *before)]
+        for (k, c0, f0, late0), (_, c1, f1, late1), (cb, fb) in pairs:
             if not (late0 or late1):
                 coarse = np.maximum(cb, np.maximum(c0, c1))
                 windows.append((k, coarse, np.maximum(fb, np.maximum(f0, f1))))
