@@ -101,7 +101,8 @@ class ActionMap:
                 v = -1.0 if v < -1.0 else 1.0
             # the map of to_values; round-off may push the ends a hair past the range
             values[i] = min(max(low + 0.5 * (v + 1.0) * (high - low), low), high)
-        return MappedAction(GaitParams(*values), clipped)
+        # in range by construction: the ranges lie in PARAM_RANGES (checked in __post_init__)
+        return MappedAction(GaitParams._unchecked(*values), clipped)
 
     def to_values(self, action: np.ndarray) -> np.ndarray:
         """Vectorised map of actions ``(..., 3)`` in [-1, 1] to parameter values ``(..., 3)``."""
@@ -112,8 +113,13 @@ class ActionMap:
 
         Values outside the ranges map outside [-1, 1]; clip if an in-space action is needed.
         """
-        if isinstance(params, GaitParams):
-            values = np.array([params.step_length, params.clearance, params.step_time])
-        else:
-            values = np.asarray(params, dtype=np.float64)
+        if isinstance(params, GaitParams):  # the env's per-tick call: in floats, same map
+            values = (params.step_length, params.clearance, params.step_time)
+            return np.array(
+                [
+                    2.0 * (v - low) / (high - low) - 1.0
+                    for v, low, high in zip(values, self._low_list, self._high_list, strict=True)
+                ]
+            )
+        values = np.asarray(params, dtype=np.float64)
         return 2.0 * (values - self._low) / (self._high - self._low) - 1.0

@@ -87,6 +87,15 @@ class GaitParams:
                 raise ValueError(f"{name} must be in [{low}, {high}] {unit}, got {value!r}")
             object.__setattr__(self, name, number)
 
+    @classmethod
+    def _unchecked(cls, step_length: float, clearance: float, step_time: float) -> GaitParams:
+        """For callers whose floats lie in ``PARAM_RANGES`` by construction (the action map)."""
+        params = object.__new__(cls)
+        object.__setattr__(params, "step_length", step_length)
+        object.__setattr__(params, "clearance", clearance)
+        object.__setattr__(params, "step_time", step_time)
+        return params
+
 
 class GaitSample(NamedTuple):
     """What the generator planned, for ``n`` instants (leading axis) or one (``step``).
@@ -245,8 +254,10 @@ class GaitGenerator:
             self.thigh,
             self.shank,
         )
-        joints = np.stack([hip, knee], -1).reshape(-1, 4)  # hip_r, knee_r, hip_l, knee_l
-        return joints, clamped, excess
+        joints = np.empty(hip.shape + (2,))  # (n, leg, joint): hip_r, knee_r, hip_l, knee_l
+        joints[..., 0] = hip
+        joints[..., 1] = knee
+        return joints.reshape(-1, 4), clamped, excess
 
     # ------------------------------------------------------------------ planning
     def step(self, dt: float, params: GaitParams) -> GaitSample:
@@ -378,14 +389,15 @@ class GaitGenerator:
         right_swings = self._swing == RIGHT
         hip_final = leg - hip_drop(ls, leg)
         swing_x, stance_x = stance + 0.5 * ls, stance
-        target = np.zeros((6, 3))
-        target[:, 0] = (
-            stance + 0.25 * ls,  # hip x
-            hip_final,  # hip y
-            swing_x if right_swings else stance_x,  # right ankle x
-            0.0,
-            stance_x if right_swings else swing_x,  # left ankle x
-            0.0,
+        target = np.array(  # final (position, velocity, acceleration): at rest
+            [
+                (stance + 0.25 * ls, 0.0, 0.0),  # hip x
+                (hip_final, 0.0, 0.0),  # hip y
+                (swing_x if right_swings else stance_x, 0.0, 0.0),  # right ankle x
+                (0.0, 0.0, 0.0),
+                (stance_x if right_swings else swing_x, 0.0, 0.0),  # left ankle x
+                (0.0, 0.0, 0.0),
+            ]
         )
         clearance = params.clearance
         y_peak = np.array((leg, clearance, 0.0) if right_swings else (leg, 0.0, clearance))

@@ -194,16 +194,19 @@ def _inverse(
     # Hip-triangle angle acos(A) = 2 atan(sqrt((1 - A) / (1 + A))), factored so that no
     # difference of nearly equal squares is formed; every factor is >= 0 because rc
     # lies in [inner, reach] (exact in floating point: fl(a - b) == -fl(b - a)).
-    alpha = 2.0 * np.arctan2(
-        np.sqrt((reach - rc) * (ls - lt + rc)),
-        np.sqrt((lt - ls + rc) * (reach + rc)),
-    )
     # Knee flexion acos(A) + acos(B) = pi - (interior knee angle), in half-angle form:
     # reach^2 - r^2 = 4 l_T l_S sin^2(phi/2) and r^2 - inner^2 = 4 l_T l_S cos^2(phi/2).
-    flexion = 2.0 * np.arctan2(
-        np.sqrt((reach - rc) * (reach + rc)),
-        np.sqrt((rc - inner) * (rc + inner)),
-    )
+    # Both half angles in one arctan2: rows 0 (hip triangle) and 1 (knee) of num / den.
+    short, long = reach - rc, reach + rc
+    num = np.empty((2,) + rc.shape)
+    den = np.empty_like(num)
+    np.multiply(short, ls - lt + rc, out=num[0, ...])
+    np.multiply(lt - ls + rc, long, out=den[0, ...])
+    np.multiply(short, long, out=num[1, ...])
+    np.multiply(rc - inner, rc + inner, out=den[1, ...])
+    half = np.arctan2(np.sqrt(num, out=num), np.sqrt(den, out=den), out=num)
+    half *= 2.0
+    alpha, flexion = half[0], half[1]
 
     hip = ray + alpha  # in [-pi, 2 pi]; -pi when atan2 rounds to it for tiny x < 0
     hip = np.where(hip > np.pi, hip - _TWO_PI, np.where(hip == -np.pi, np.pi, hip))

@@ -76,6 +76,8 @@ _ACCELERATION_BASIS = _derivative_basis(_VELOCITY_BASIS)
 # (7 boundary values, 7 powers * 3 derivatives): boundary @ _STATE_BASIS reshaped to
 # (..., 7, 3) holds, for each power of tau, the (position, d/dtau, d2/dtau2) coefficients.
 _STATE_BASIS = np.stack([_POSITION_BASIS, _VELOCITY_BASIS, _ACCELERATION_BASIS], -1).reshape(7, 21)
+# y(tau) = (y, ydot T, yddot T^2, y_final - y) @ _REST_BASIS without the bump (rows 0-3)
+_REST_BASIS = np.ascontiguousarray(_POSITION_BASIS[:4])
 _BUMP = _POSITION_BASIS[6]  # tau^3 (tau - 1)^3 as coefficients of tau^0..tau^6
 _IDENTITY = np.eye(7)
 # tau-coefficients of a polynomial @ _DERIVATIVES, reshaped to (..., 7, 3): for each power
@@ -97,6 +99,8 @@ _PEAK_TAU = np.sin(0.5 * np.pi * _PEAK_U) ** 2
 _PEAK_TAU_POWERS = np.ascontiguousarray((_PEAK_TAU[:, None] ** _POWERS).T)  # (7, grid)
 # 1 / (tau^3 (tau - 1)^3) at the interior grid points (the bump is < 0 there, 0 at the ends)
 _PEAK_INVERSE_BUMP = 1.0 / (_PEAK_TAU[1:-1] ** 3 * (_PEAK_TAU[1:-1] - 1.0) ** 3)
+# tau at interior grid point i and its two neighbours, (grid - 2, 3)
+_PEAK_CELLS = np.stack([_PEAK_TAU[:-2], _PEAK_TAU[1:-1], _PEAK_TAU[2:]], -1)
 _PEAK_NEWTON_STEPS = 1  # from the best grid point (2 agree with 1 to ~1e-8 of k)
 _PEAK_RTOL = 1e-3  # accepted peak error, relative to y_peak - min(y_now, y_final)
 
@@ -457,12 +461,14 @@ def _peak_weight(
     y_now = state[:, 0]
     # a(tau), the k = 0 part, as coefficients of tau^0..tau^6: the quintic of
     # (y, ydot T, yddot T^2) now to (y_final, 0, 0) at t_f (rows 0-3 of the basis).
+    boundary = np.empty((y_now.shape[0], 4))  # (y, ydot T, yddot T^2, y_final - y)
     if remaining.ndim:
-        scaled = state * remaining[..., None] ** _DERIVATIVE_ORDERS
+        np.multiply(state, remaining[..., None] ** _DERIVATIVE_ORDERS, out=boundary[:, :3])
     else:
         t = float(remaining)
-        scaled = state * np.array((1.0, t, t * t))
-    rest = scaled @ _POSITION_BASIS[:3] + (y_final - y_now)[:, None] * _POSITION_BASIS[3]
+        np.multiply(state, (1.0, t, t * t), out=boundary[:, :3])
+    np.subtract(y_final, y_now, out=boundary[:, 3])
+    rest = boundary @ _REST_BASIS
     on_grid = rest @ _PEAK_TAU_POWERS
     # The end points are exact (and unaffected by k): y_now now, y_final at t_f.
     peak_without_bump = np.maximum(on_grid.max(-1), np.maximum(y_now, y_final))
@@ -475,9 +481,9 @@ def _peak_weight(
     # r is stationary at its maximum, so an error of d in tau costs only O(d^2) of k.
     ratio = (y_peak[:, None] - on_grid[:, 1:-1]) * _PEAK_INVERSE_BUMP
     best = np.minimum(np.maximum(ratio.argmax(-1), 1), _PEAK_GRID_SIZE - 4)
-    mid = ratio[np.arange(best.shape[0]), best]
-    tau = _PEAK_TAU[best + 1]
-    lowest, highest = _PEAK_TAU[best], _PEAK_TAU[best + 2]  # Newton stays in the two cells
+    mid = ratio.max(-1)  # the best grid value: a lower bound of k*
+    cells = _PEAK_CELLS[best]
+    lowest, tau, highest = cells[:, 0], cells[:, 1], cells[:, 2]  # Newton stays in the cells
     derivatives = (rest @ _DERIVATIVES).reshape(-1, 7, 3)  # a, a', a'' in tau
     for _ in range(_PEAK_NEWTON_STEPS):
         powers = tau[:, None] ** _POWERS

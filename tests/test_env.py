@@ -14,6 +14,7 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import exoped_env  # noqa: F401  (registers the ids)
+from exoped_env.actions import ActionMap
 from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, keyword_defaults
 from exoped_env.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
 from exoped_env.gait import GaitParams
@@ -90,6 +91,25 @@ def test_action_map_and_inverse():
     p = GaitParams(0.6, 0.1, 2.0)
     mapped = u.action_map.to_params(u.action_map.to_action(p)).params
     assert mapped == pytest.approx(p)
+
+
+def test_mapped_params_are_what_the_checked_constructor_builds():
+    """to_params skips GaitParams' checks (its values are in range by construction)."""
+    for ranges in (
+        {},
+        {"step_length": (0.0, 1.0), "clearance": (0.0, 0.3), "step_time": (0.1, 10)},
+    ):
+        action_map = ActionMap(**ranges)
+        for a in np.random.default_rng(0).uniform(-1.5, 1.5, (2000, 3)):
+            params = action_map.to_params(a).params
+            values = (params.step_length, params.clearance, params.step_time)
+            assert all(type(v) is float for v in values)
+            checked = GaitParams(*values)  # raises if a value left PARAM_RANGES
+            assert params == checked and hash(params) == hash(checked)
+            expected = action_map.to_values(np.clip(a, -1, 1))
+            np.testing.assert_array_equal(
+                values, np.clip(expected, action_map.low, action_map.high)
+            )
 
 
 def test_experiment1_walks_as_planned():
