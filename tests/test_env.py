@@ -93,8 +93,8 @@ def test_action_map_and_inverse():
     assert mapped == pytest.approx(p)
 
 
-def test_mapped_params_are_what_the_checked_constructor_builds():
-    """to_params skips GaitParams' checks (its values are in range by construction)."""
+def test_per_tick_float_maps_equal_the_checked_and_vectorised_ones():
+    """to_params skips GaitParams' checks (in range by construction) and maps in floats."""
     for ranges in (
         {},
         {"step_length": (0.0, 1.0), "clearance": (0.0, 0.3), "step_time": (0.1, 10)},
@@ -109,6 +109,10 @@ def test_mapped_params_are_what_the_checked_constructor_builds():
             expected = action_map.to_values(np.clip(a, -1, 1))
             np.testing.assert_array_equal(
                 values, np.clip(expected, action_map.low, action_map.high)
+            )
+            # and back: the float path for a GaitParams is the vectorised map
+            np.testing.assert_array_equal(
+                action_map.to_action(params), action_map.to_action(np.array(values))
             )
 
 
