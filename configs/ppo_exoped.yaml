@@ -38,10 +38,10 @@ hyperparams:
   use_sde: true
   sde_sample_freq: 50
 train:
-  checkpoint_freq: 50000
+  checkpoint_freq: 200000
   keep_checkpoints: 3
-  eval_freq: 50000
-  eval_episodes: 3
+  eval_freq: 100000
+  eval_episodes: 10
   eval_seed: 1000000
   progress_bar: true
   device: cpu

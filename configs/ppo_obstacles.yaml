@@ -7,7 +7,7 @@
 # action std of about 0.4 at the start; gamma 0.995 (4 s) values getting past an obstacle.
 algo: ppo
 seed: 0
-total_timesteps: 1000000
+total_timesteps: 2000000
 env:
   id: ExopedObstacles-v1
   # Env constructor kwargs, one to one: the defaults, updated by the
@@ -39,10 +39,10 @@ hyperparams:
   use_sde: true
   sde_sample_freq: 50
 train:
-  checkpoint_freq: 50000
+  checkpoint_freq: 200000
   keep_checkpoints: 3
-  eval_freq: 50000
-  eval_episodes: 3
+  eval_freq: 100000
+  eval_episodes: 10
   eval_seed: 1000000
   progress_bar: true
   device: cpu

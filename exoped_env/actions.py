@@ -1,7 +1,12 @@
 """The agent's action <-> gait parameters: a linear map of [-1, 1]^3 onto safe ranges.
 
 ``ActionMap`` is what the environments use, and what baselines and plots use to go the other
-way (parameters -> action). Plain numpy.
+way (parameters -> action). The step-length range is that of the reference pilot
+(``REFERENCE_HEIGHT``); an env scales it per episode by its pilot's height over the
+reference (``step_length_scale``), so that the same action asks every pilot for the same
+step relative to their legs (leg lengths are proportional to height in Winter's
+anthropometry). A zero action is the middle of every range: a slow walk for every pilot.
+Plain numpy.
 """
 
 from __future__ import annotations
@@ -14,10 +19,21 @@ import numpy as np
 
 from exoped_env.gait import PARAM_RANGES, GaitParams
 
-#: Default safe ranges of the environments' gait parameters (SI units).
-DEFAULT_STEP_LENGTH_RANGE = (0.0, 0.8)  # m
+#: m: the pilot height whose step lengths the ranges give; others scale by height over this
+REFERENCE_HEIGHT = 1.75
+#: Default safe ranges of the environments' gait parameters (SI units, reference pilot).
+#: The middle, (0.45 m, 0.11 m, 2.35 s), walks at about 0.1 m/s; 0.7 s is the shortest step
+#: time of the grid search under the drive limits; 4 s is the paper's slowest (experiment 1).
+DEFAULT_STEP_LENGTH_RANGE = (0.0, 0.9)  # m
 DEFAULT_CLEARANCE_RANGE = (0.02, 0.2)  # m
-DEFAULT_STEP_TIME_RANGE = (0.5, 4.0)  # s
+DEFAULT_STEP_TIME_RANGE = (0.7, 4.0)  # s
+
+
+def step_length_scale(height: float | np.ndarray) -> float | np.ndarray:
+    """How much a pilot of ``height`` (m) scales the step-length range of the reference."""
+    if np.ndim(height):
+        return np.asarray(height, dtype=np.float64) / REFERENCE_HEIGHT
+    return float(height) / REFERENCE_HEIGHT
 
 
 class MappedAction(NamedTuple):
@@ -104,34 +120,48 @@ class ActionMap:
         # in range by construction: the ranges lie in PARAM_RANGES (checked in __post_init__)
         return MappedAction(GaitParams._unchecked(*values), clipped)
 
-    def map_batch(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def map_batch(
+        self, actions: np.ndarray, step_length_scale: np.ndarray | None = None
+    ) -> tuple[np.ndarray, np.ndarray]:
         """Map actions ``(N, 3)`` to parameter values ``(N, 3)`` and clipped flags ``(N,)``.
 
         The same arithmetic as :meth:`to_params`, element by element (so row i equals the map
-        of row i alone). The caller checks that the actions are finite.
+        of row i alone), then Ls times ``step_length_scale`` ``(N,)`` if given. The caller
+        checks that the actions are finite.
         """
         a = np.asarray(actions, dtype=np.float64)
         clipped = ((a < -1.0) | (a > 1.0)).any(axis=-1)
         v = np.minimum(np.maximum(a, -1.0), 1.0)
         values = self._low + 0.5 * (v + 1.0) * (self._high - self._low)
-        return np.minimum(np.maximum(values, self._low), self._high), clipped
+        values = np.minimum(np.maximum(values, self._low), self._high)
+        if step_length_scale is not None:
+            values[:, 0] *= step_length_scale
+        return values, clipped
 
     def to_values(self, action: np.ndarray) -> np.ndarray:
         """Vectorised map of actions ``(..., 3)`` in [-1, 1] to parameter values ``(..., 3)``."""
         return self._low + 0.5 * (np.asarray(action) + 1.0) * (self._high - self._low)
 
-    def to_action(self, params: GaitParams | np.ndarray) -> np.ndarray:
+    def to_action(
+        self, params: GaitParams | np.ndarray, step_length_scale: float | np.ndarray = 1.0
+    ) -> np.ndarray:
         """Inverse map: parameters (a GaitParams or ``(..., 3)`` values) to actions.
 
-        Values outside the ranges map outside [-1, 1]; clip if an in-space action is needed.
+        ``step_length_scale`` (a number, or one per row of ``params``) is the pilot's scale
+        of the step-length range (``step_length_scale(height)``). Values outside the ranges
+        map outside [-1, 1]; clip if an in-space action is needed.
         """
-        if isinstance(params, GaitParams):  # the env's per-tick call: in floats, same map
-            values = (params.step_length, params.clearance, params.step_time)
+        if isinstance(params, GaitParams) and np.ndim(step_length_scale) == 0:
+            scale = float(step_length_scale)
+            values = (params.step_length / scale, params.clearance, params.step_time)
             return np.array(
                 [
                     2.0 * (v - low) / (high - low) - 1.0
                     for v, low, high in zip(values, self._low_list, self._high_list, strict=True)
                 ]
             )
-        values = np.asarray(params, dtype=np.float64)
+        if isinstance(params, GaitParams):
+            params = np.array([params.step_length, params.clearance, params.step_time])
+        values = np.array(params, dtype=np.float64)
+        values[..., 0] = values[..., 0] / step_length_scale
         return 2.0 * (values - self._low) / (self._high - self._low) - 1.0

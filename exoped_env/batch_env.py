@@ -21,9 +21,7 @@ import mujoco
 import numpy as np
 
 from exoped_env import rewards
-from exoped_env.actions import (
-    ActionMap,
-)
+from exoped_env.actions import ActionMap, step_length_scale
 from exoped_env.actuators import (
     DriveParams,
     HousingNode,
@@ -219,10 +217,10 @@ class ExopedBatch:
         nthread: int | None = None,
         obstacles: ObstacleSettings | None = None,
         command: SpeedCommand | None = None,
-        pilot_height: float,
-        pilot_mass: float,
-        pilot_height_range: tuple[float, float] | None,
-        pilot_bmi_range: tuple[float, float] | None,
+        pilot_height: float | None,
+        pilot_mass: float | None,
+        pilot_height_range: tuple[float, float],
+        pilot_bmi_range: tuple[float, float],
         physics_dt: float,
         control_dt: float,
         step_length_range: tuple[float, float],
@@ -273,10 +271,18 @@ class ExopedBatch:
             "ambient_temperature", ambient_temperature, -20.0, 60.0, "deg C"
         )
         arm_support = _check_number("arm_support", arm_support, 0.0, 0.5)
-        self.pilot = PilotParams(
-            height=_check_number("pilot_height", pilot_height, 1.4, 2.1, "m"),
-            mass=_check_number("pilot_mass", pilot_mass, 40.0, 150.0, "kg"),
-        )
+        if pilot_height is None and pilot_mass is not None:
+            raise ValueError(
+                f"pilot_mass needs pilot_height (None: a pilot per episode), got {pilot_mass!r}"
+            )
+        if pilot_height is None:  # the model's base pilot; each episode draws its own
+            self.pilot = PilotParams()
+        else:
+            height = _check_number("pilot_height", pilot_height, 1.4, 2.1, "m")
+            if pilot_mass is None:  # the reference pilot's body mass index
+                pilot_mass = PilotParams().mass * (height / PilotParams().height) ** 2
+            mass = _check_number("pilot_mass", pilot_mass, 40.0, 150.0, "kg")
+            self.pilot = PilotParams(height=height, mass=mass)
         self.drive = DriveParams()
         self.obstacles = obstacles
         model_extras = {}
@@ -286,14 +292,10 @@ class ExopedBatch:
                 "obstacle_max_height": max(obstacles.height_range[1], 0.01),
                 "obstacle_depth": obstacles.depth,
             }
-        # a patient per episode: height uniform in its range, mass from a uniform body mass index
-        if (pilot_height_range is None) != (pilot_bmi_range is None):
-            raise ValueError(
-                "pilot_height_range and pilot_bmi_range go together (both None: one pilot), "
-                f"got {pilot_height_range!r} and {pilot_bmi_range!r}"
-            )
+        # a patient per episode (unless pilot_height fixes one): height uniform in its range,
+        # mass from a uniform body mass index
         self.pilot_height_range = self.pilot_bmi_range = None
-        if pilot_height_range is not None:
+        if pilot_height is None:
             self.pilot_height_range = _check_range(
                 "pilot_height_range", pilot_height_range, 1.4, 2.1
             )
@@ -346,6 +348,8 @@ class ExopedBatch:
         self._standing_height = self._standing_qpos[:, index.root_qpos[1]].copy()
         self.pilot_height = np.full(n, self.pilot.height)  # m, per env
         self.pilot_mass = np.full(n, self.pilot.mass)  # kg, per env
+        #: per env: the pilot's scale of the action map's step-length range
+        self.step_length_scale = np.full(n, step_length_scale(self.pilot.height))
         self._joint_low = index.joint_range[:, 0].copy()
         self._joint_high = index.joint_range[:, 1].copy()
         self._root_x, self._root_z, self._root_pitch = (int(i) for i in index.root_qpos)
@@ -371,9 +375,8 @@ class ExopedBatch:
         if command is not None:
             start = max(f.index.stop for f in self.observation_structure.values())
             self.observation_structure.update(command_observation(start))
-        if self.pilot_height_range is not None:
-            start = max(f.index.stop for f in self.observation_structure.values())
-            self.observation_structure.update(pilot_observation(start))
+        start = max(f.index.stop for f in self.observation_structure.values())
+        self.observation_structure.update(pilot_observation(start))
         self.n_obs = max(f.index.stop for f in self.observation_structure.values())
         self._obs_scale = np.ones(self.n_obs)
         for f in self.observation_structure.values():
@@ -381,7 +384,7 @@ class ExopedBatch:
         self._inverse_obs_scale = 1.0 / self._obs_scale
         n = self.n_envs
         self.rngs = [np.random.default_rng() for _ in range(n)]
-        self.params = np.tile(self.action_map.to_values(np.zeros(3)), (n, 1))
+        self.params = self._zero_action_values()
         self._last_reference = np.zeros((n, 4))
         self.housing_rise = np.zeros((n, 4))
         self.torque_limit = np.full((n, 4), self.drive.peak_torque)
@@ -412,6 +415,12 @@ class ExopedBatch:
             model.actuator_forcerange[arms] = (-limit, limit)
         return model
 
+    def _zero_action_values(self) -> np.ndarray:
+        """Every env's gait parameters of the zero action, ``(N, 3)``."""
+        values = np.tile(self.action_map.to_values(np.zeros(3)), (self.n_envs, 1))
+        values[:, 0] *= self.step_length_scale
+        return values
+
     def _set_patients(self, ids: np.ndarray) -> None:
         """Draw a patient for each of envs ``ids`` and put it into the model, planner and IK."""
         (h0, h1), (b0, b1) = self.pilot_height_range, self.pilot_bmi_range
@@ -424,6 +433,7 @@ class ExopedBatch:
             self.physics.set_model(np.array([i]), model)
             self.gait.set_legs([i], index.thigh_length, index.shank_length)
             self.pilot_height[i], self.pilot_mass[i] = height, mass
+            self.step_length_scale[i] = step_length_scale(height)
             self._standing_qpos[i] = standing_qpos(model)
             self._standing_height[i] = self._standing_qpos[i, index.root_qpos[1]]
             self._mass[i] = float(model.body_mass.sum())
@@ -456,7 +466,7 @@ class ExopedBatch:
             self.gait.joint_angles()[ids], self._joint_low, self._joint_high
         )
         self.physics.reset(ids, qpos, qvel)
-        self.params[ids] = self.action_map.to_values(np.zeros(3))
+        self.params[ids] = self._zero_action_values()[ids]
         self.housing_rise[ids] = 0.0
         self.torque_limit[ids] = self.drive.peak_torque
         self._write_torque_limit()
@@ -539,7 +549,7 @@ class ExopedBatch:
                 f"action of env {row} must be finite, got {actions[row].tolist()}; "
                 "nothing was stepped"
             )
-        values, action_clipped = self.action_map.map_batch(actions)
+        values, action_clipped = self.action_map.map_batch(actions, self.step_length_scale)
         self.params[:] = values
         dt = self.physics_dt
         plan = self._plan(values)
@@ -805,7 +815,9 @@ class ExopedBatch:
         obs[:, s["stride_phase"].index.start] = np.where(
             planned, np.minimum(np.maximum(phase, 0.0), 1.0), 0.0
         )
-        obs[:, s["gait_parameters"].index] = self.action_map.to_action(self.params)
+        obs[:, s["gait_parameters"].index] = self.action_map.to_action(
+            self.params, self.step_length_scale
+        )
         ankles = p.site_xpos[:, self.index.ankle_sites]  # (N, 2, 3)
         a = s["ankles"].index.start
         obs[:, a : a + 4 : 2] = ankles[:, :, 0] - hip_x[:, None]
@@ -816,9 +828,8 @@ class ExopedBatch:
         if self.command is not None:
             obs[:, s["speed_command"].index.start] = self.speed_command
             obs[:, s["walking_speed"].index.start] = self.walking_speed
-        if self.pilot_height_range is not None:
-            obs[:, s["pilot_height"].index.start] = self.pilot_height
-            obs[:, s["pilot_mass"].index.start] = self.pilot_mass
+        obs[:, s["pilot_height"].index.start] = self.pilot_height
+        obs[:, s["pilot_mass"].index.start] = self.pilot_mass
         obs *= self._inverse_obs_scale
         obs[~np.isfinite(obs)] = 0.0
         np.minimum(obs, OBS_LIMIT, out=obs)

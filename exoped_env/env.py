@@ -40,7 +40,14 @@ from exoped_env.model import (
 )
 from exoped_env.rewards import RewardWeights
 
-#: m, ExopedObstacles-v1's default range of Ls: a foot lands up to 0.5 m ahead of the other,
+#: m, the patients' heights drawn per episode (1.55 m: 5th percentile women, 1.95 m: 99th men)
+PILOT_HEIGHT_RANGE = (1.55, 1.95)
+#: kg/m^2, their body mass index: WHO's normal weight and overweight classes
+PILOT_BMI_RANGE = (18.5, 30.0)
+#: m/s, the commanded walking speeds: the gait library walks every height band at 0.3 m/s
+#: within 1.2x the drives' continuous rating (docs/gait_library.md)
+SPEED_COMMAND_RANGE = (0.1, 0.3)
+#: m, ExopedObstacles-v1's default range of Ls (reference pilot): a foot lands up to 0.5 m ahead of the other,
 #: room for the stance toe, an obstacle and the landing heel.
 OBSTACLES_STEP_LENGTH_RANGE = (0.0, 1.0)
 # what a user may write into env.data between ticks (state, pushes, forces); it reaches the
@@ -221,10 +228,10 @@ class ExopedEnv(gym.Env):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
-        pilot_height: float = 1.75,
-        pilot_mass: float = 75.0,
-        pilot_height_range: tuple[float, float] | None = None,
-        pilot_bmi_range: tuple[float, float] | None = None,
+        pilot_height: float | None = None,
+        pilot_mass: float | None = None,
+        pilot_height_range: tuple[float, float] = PILOT_HEIGHT_RANGE,
+        pilot_bmi_range: tuple[float, float] = PILOT_BMI_RANGE,
         physics_dt: float = PHYSICS_DT,
         control_dt: float = CONTROL_DT,
         step_length_range: tuple[float, float] = DEFAULT_STEP_LENGTH_RANGE,
@@ -245,7 +252,7 @@ class ExopedEnv(gym.Env):
         support_damping: float = SUPPORT_DAMPING,
         friction: float = FRICTION,
         progress_weight: float = 1.0,
-        speed_command_range: tuple[float, float] | None = None,
+        speed_command_range: tuple[float, float] | None = SPEED_COMMAND_RANGE,
         speed_command_period: tuple[float, float] = (3.0, 6.0),
         stop_probability: float = 0.2,
         speed_filter_time: float = 1.0,
@@ -260,7 +267,7 @@ class ExopedEnv(gym.Env):
         fall_penalty: float = 50.0,
         fall_height: float = 0.75,
         max_pitch: float = 0.6,
-        reset_noise_scale: float = 0.0,
+        reset_noise_scale: float = 0.01,
     ) -> None:
         kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
         self._set_up(kwargs)
@@ -465,8 +472,8 @@ class ExopedObstaclesEnv(ExopedEnv):
         *,
         step_length_range: tuple[float, float] = OBSTACLES_STEP_LENGTH_RANGE,
         n_obstacles: int = 6,
-        obstacle_height_range: tuple[float, float] = (0.03, 0.10),
-        obstacle_spacing_range: tuple[float, float] = (0.8, 1.6),
+        obstacle_height_range: tuple[float, float] = (0.02, 0.05),
+        obstacle_spacing_range: tuple[float, float] = (1.2, 2.4),
         first_obstacle_range: tuple[float, float] = (0.6, 1.0),
         obstacle_depth: float = 0.1,
         n_obstacles_observed: int = 2,

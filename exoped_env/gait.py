@@ -50,7 +50,7 @@ RIGHT, LEFT = 0, 1
 #: Accepted range of each gait parameter (inclusive), SI units. Wider than an env's action
 #: ranges, which pick safe sub-ranges of these.
 PARAM_RANGES: dict[str, tuple[float, float]] = {
-    "step_length": (0.0, 1.0),  # m, Ls
+    "step_length": (0.0, 1.2),  # m, Ls
     "clearance": (0.0, 0.3),  # m, Hs
     "step_time": (0.1, 10.0),  # s, ts
 }

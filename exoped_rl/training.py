@@ -13,6 +13,8 @@ Each run gets its own folder ``<out>/<env id>_<algo>_s<seed>_<YYYYmmdd-HHMMSS>/`
     best.json                     its mean evaluation return and step
     checkpoints/step_<N>/         model.zip, model_vecnormalize.pkl, replay_buffer.pkl
     eval/evaluations.npz          returns and lengths of every evaluation
+    eval/curve.csv                step, wall-clock seconds of training, mean and std return
+                                  of every evaluation (the learning curve)
     tb/                           TensorBoard logs
 
 Checkpoints are written every ``train.checkpoint_freq`` env steps into a temporary folder
@@ -32,6 +34,7 @@ import re
 import shutil
 import signal
 import sys
+import time
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -366,6 +369,12 @@ class SeededEvalCallback(EvalCallback):
         super().__init__(*args, **kwargs)
         self.eval_seed = eval_seed
         self.last_eval_step = -1
+        self._started = time.monotonic()
+        self._wall_offset = 0.0  # s of training before a resume
+
+    def _init_callback(self) -> None:
+        super()._init_callback()
+        self._started = time.monotonic()
 
     def restore(self, paths: RunPaths, up_to: int) -> None:
         """Continue from a resumed run's best reward and its evaluations up to ``up_to``."""
@@ -378,6 +387,13 @@ class SeededEvalCallback(EvalCallback):
                 self.evaluations_timesteps = data["timesteps"][keep].tolist()
                 self.evaluations_results = data["results"][keep].tolist()
                 self.evaluations_length = data["ep_lengths"][keep].tolist()
+        curve = paths.eval / "curve.csv"
+        if curve.is_file():  # keep the rows up to the checkpoint; wall time continues
+            lines = curve.read_text().splitlines()
+            kept = [lines[0]] + [ln for ln in lines[1:] if int(ln.split(",")[0]) <= up_to]
+            curve.write_text("\n".join(kept) + "\n")
+            if len(kept) > 1:
+                self._wall_offset = float(kept[-1].split(",")[1])
 
     def _on_step(self) -> bool:
         if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:
@@ -388,11 +404,23 @@ class SeededEvalCallback(EvalCallback):
         self.eval_env.seed(self.eval_seed)
         every = self.eval_freq
         self.eval_freq = 1  # EvalCallback._on_step evaluates when n_calls % eval_freq == 0
+        wall = self._wall_offset + time.monotonic() - self._started  # before the evaluation
         try:
             return super()._on_step()
         finally:
             self.eval_freq = every
             self.last_eval_step = self.num_timesteps
+            if self.log_path is not None and self.evaluations_results:
+                returns = np.asarray(self.evaluations_results[-1], dtype=np.float64)
+                curve = Path(self.log_path).parent / "curve.csv"
+                new = not curve.is_file()
+                with curve.open("a") as f:
+                    if new:
+                        f.write("step,wall_clock_s,mean_return,std_return\n")
+                    f.write(
+                        f"{self.num_timesteps},{wall:.2f},{returns.mean():.6g},"
+                        f"{returns.std():.6g}\n"
+                    )
 
     def _on_training_end(self) -> None:
         if self.last_eval_step != self.num_timesteps:

@@ -6,8 +6,9 @@ Registry: a name -> a factory ``(context: GaitContext, **params) -> BaselinePoli
   (``exoped_env.experiments``; experiment 2's values are our documented choice).
 - ``constant``: one gait throughout, by default Ls 0.6 m, Hs 0.1 m, ts 1.2 s (NOTES.md);
   ``step_length``, ``clearance``, ``step_time`` may be given.
-- ``obstacle_aware``: a constant gait that raises the clearance and moves the landing of
-  each stride around the obstacles it sees (``ExopedObstacles-v1`` only).
+- ``obstacle_aware``: the gait of another baseline (``over=gait_library`` by default,
+  ``scaling`` or ``constant``) with the clearance raised and the landing of each stride
+  moved around the obstacles it sees (``ExopedObstacles-v1`` only).
 - ``gait_library``: stored constant gaits by band of pilot height and commanded speed,
   switched at stride starts (``policies/data/gait_library.json``, built by grid search).
 - ``scaling``: step length in proportion to the pilot's leg length, step time from the
@@ -78,7 +79,7 @@ def is_baseline(spec: str) -> bool:
     return spec.split(":", 1)[0] in BASELINES
 
 
-def parse_baseline(spec: str) -> tuple[str, dict[str, float]]:
+def parse_baseline(spec: str) -> tuple[str, dict[str, Any]]:
     """Split ``"name:key=value,..."`` into the name and its numeric parameters.
 
     Values are parsed with ``float`` (never evaluated); unknown names and parameters raise
@@ -88,7 +89,7 @@ def parse_baseline(spec: str) -> tuple[str, dict[str, float]]:
     if name not in BASELINES:
         raise ValueError(f"unknown baseline {name!r}; known: {', '.join(sorted(BASELINES))}")
     allowed = _parameters(name)
-    params: dict[str, float] = {}
+    params: dict[str, Any] = {}
     for item in filter(None, (part.strip() for part in rest.split(","))):
         key, sep, value = item.partition("=")
         key = key.strip()
@@ -98,6 +99,9 @@ def parse_baseline(spec: str) -> tuple[str, dict[str, float]]:
             raise ValueError(
                 f"baseline {name!r} has no parameter {key!r}; it takes: {', '.join(allowed)}"
             )
+        if key == "over":  # the one text parameter: obstacle_aware's nominal baseline
+            params[key] = value.strip()
+            continue
         try:
             number = float(value)
         except ValueError:

@@ -25,7 +25,7 @@ from typing import Any
 
 import numpy as np
 
-from exoped_env.actions import ActionMap
+from exoped_env.actions import ActionMap, step_length_scale
 from exoped_env.batch_env import BASE_OBSERVATION, N_BASE_OBS, obstacle_observation
 from exoped_env.experiments import SCHEDULES, Schedule, params_at
 from exoped_env.gait import GaitParams
@@ -120,6 +120,15 @@ class BaselinePolicy:
         self.dt = context.dt
         self.label = self.name
         self._n: int | None = None
+        self._pilot_height_field = (context.observation_structure or {}).get("pilot_height")
+
+    def step_length_scales(self, observations: np.ndarray) -> np.ndarray:
+        """The env's per-pilot scale of the step-length range, ``(n,)``, from the observed
+        pilot height (1 if the observation has none)."""
+        f = self._pilot_height_field
+        if f is None:
+            return np.ones(observations.shape[0])
+        return step_length_scale(observations[:, f.index.start] * f.scale[0])
 
     def reset(self) -> None:
         """Forget all per-environment state (the next call starts new episodes everywhere)."""
@@ -162,7 +171,9 @@ class BaselinePolicy:
             if starts.shape != (n,):
                 raise ValueError(f"episode_start must have {n} entries, got {starts.shape}")
         values = self._values(batch, starts)
-        actions = np.clip(self.action_map.to_action(values), -1.0, 1.0).astype(np.float32)
+        scales = self.step_length_scales(batch)
+        actions = np.clip(self.action_map.to_action(values, scales), -1.0, 1.0)
+        actions = actions.astype(np.float32)
         return (actions[0] if single else actions), state
 
     def _values(self, observations: np.ndarray, starts: np.ndarray) -> np.ndarray:
@@ -287,7 +298,11 @@ class _PilotAndCommand(_StrideHeld):
 
 
 class ObstacleAwareGait(_StrideHeld):
-    """A constant gait that plans each stride's landing around the obstacles it sees.
+    """A nominal gait that plans each stride's landing around the obstacles it sees.
+
+    The nominal gait of each stride is that of the baseline ``over`` (``"gait_library"``,
+    ``"scaling"``: the observed pilot and command; ``"constant"``: ``step_length``,
+    ``clearance``, ``step_time``), chosen at the stride's start.
 
     At the first tick of each stride (the swing leg in the observation changed, or an episode
     started) it works in the frame of the stance foot: the swing ankle starts at ``s0``, each
@@ -343,10 +358,16 @@ class ObstacleAwareGait(_StrideHeld):
         toe_margin: float = 0.03,
         gap_unit: float = 0.02,
         n_candidates: int = 81,
+        over: str = "gait_library",
     ) -> None:
         super().__init__(context)
         if context.obstacle_depth is None:
             raise ValueError("obstacle_aware needs an obstacle env (ExopedObstacles-v1)")
+        inner = {"gait_library": GaitLibrary, "scaling": ScalingRule, "constant": None}
+        if over not in inner:
+            raise ValueError(f"over must be one of {sorted(inner)}, got {over!r}")
+        self.over = over
+        self._inner = None if inner[over] is None else inner[over](context)
         nominal = GaitParams(step_length, clearance, step_time)
         _check_in_map(nominal, self.action_map)
         _check_in_map(GaitParams(step_length, clearance, crossing_step_time), self.action_map)
@@ -388,7 +409,17 @@ class ObstacleAwareGait(_StrideHeld):
         return super()._values(observations, starts)
 
     def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        return np.array([self.plan_stride(observations[i]) for i in rows])
+        scales = self.step_length_scales(observations[rows])
+        if self._inner is None:
+            nominal = np.tile(self.nominal, (rows.size, 1))
+        else:
+            nominal = self._inner._choose(observations, rows)
+        return np.array(
+            [
+                self.plan_stride(observations[i], GaitParams(*nominal[j].tolist()), scales[j])
+                for j, i in enumerate(rows.tolist())
+            ]
+        )
 
     def obstacles(self, observation: np.ndarray) -> tuple[float, np.ndarray]:
         """Swing start ``s0`` and obstacles ``(k, 3)`` of (near, far, height), stance frame."""
@@ -404,16 +435,23 @@ class ObstacleAwareGait(_StrideHeld):
         depth = float(self.context.obstacle_depth or 0.0)
         return swing_x - stance_x, np.stack([near, near + depth, height[seen]], axis=-1)
 
-    def plan_stride(self, observation: np.ndarray) -> np.ndarray:
-        """(Ls, Hs, ts) for the stride starting now, from one observation."""
+    def plan_stride(
+        self, observation: np.ndarray, nominal: GaitParams | None = None, scale: float = 1.0
+    ) -> np.ndarray:
+        """(Ls, Hs, ts) for the stride starting now, from one observation.
+
+        ``nominal`` is the stride's gait without obstacles (default: the constant one),
+        ``scale`` the env's step-length scale of this pilot (``step_length_scales``).
+        """
         s0, obstacles = self.obstacles(observation)
-        nominal = self.nominal
-        if obstacles.shape[0] == 0:
+        nominal = self.nominal if nominal is None else nominal
+        if obstacles.shape[0] == 0 or nominal.step_length <= 0.0:  # nothing to plan; stand
             return np.array([nominal.step_length, nominal.clearance, nominal.step_time])
-        s1 = self._half_steps  # landing of this stride's swing foot (stance foot at 0)
-        s2 = s1[:, None] + self._half_steps[None, :]  # next swing: the stance foot, past s1
-        cost1, height1 = self._swing_cost(s0, 0.0, s1, obstacles)
-        cost2, _ = self._swing_cost(0.0, s1[:, None], s2, obstacles)
+        half = self._half_steps * scale  # candidate landings of this pilot
+        s1 = half  # landing of this stride's swing foot (stance foot at 0)
+        s2 = s1[:, None] + half[None, :]  # next swing: the stance foot, past s1
+        cost1, height1 = self._swing_cost(s0, 0.0, s1, obstacles, nominal.step_length)
+        cost2, _ = self._swing_cost(0.0, s1[:, None], s2, obstacles, nominal.step_length)
         total = cost1[:, None] + cost2
         flat = int(np.argmin(total))
         if not math.isfinite(float(total.flat[flat])):
@@ -432,6 +470,7 @@ class ObstacleAwareGait(_StrideHeld):
         stance: float | np.ndarray,
         landing: np.ndarray,
         obstacles: np.ndarray,
+        nominal_step: float,
     ) -> tuple[np.ndarray, np.ndarray]:
         """Cost of swinging a foot from ``start`` to each ``landing`` past the stance foot.
 
@@ -460,7 +499,7 @@ class ObstacleAwareGait(_StrideHeld):
         crossing_cost = np.where(swept, rise**2 + short**2, 0.0) + np.where(ahead, later**2, 0.0)
         height = np.where(swept, h, 0.0).max(axis=-1)
         step_length = 2.0 * (landing - stance)
-        cost = ((step_length - self.nominal.step_length) / 0.1) ** 2 + crossing_cost.sum(axis=-1)
+        cost = ((step_length - nominal_step) / 0.1) ** 2 + crossing_cost.sum(axis=-1)
         return np.where(infeasible, np.inf, cost), height
 
 
@@ -519,13 +558,15 @@ class ScalingRule(_PilotAndCommand):
             self.action_map.step_length,
             self.action_map.step_time,
         )
+        scales = self.step_length_scales(observations[rows]).tolist()
         out = np.empty((rows.size, 3))
         for j, (height, speed) in enumerate(zip(heights.tolist(), speeds.tolist(), strict=True)):
             lengths = leg_lengths(PilotParams(height=height, mass=70.0))
+            low, high = ls_low * scales[j], ls_high * scales[j]  # this pilot's range
             if speed <= 1e-3:  # stop: feet together, slowly
-                out[j] = (max(ls_low, 0.0), self.clearance, ts_high)
+                out[j] = (max(low, 0.0), self.clearance, ts_high)
                 continue
-            step = min(max(self.step_fraction * (lengths.thigh + lengths.shank), ls_low), ls_high)
+            step = min(max(self.step_fraction * (lengths.thigh + lengths.shank), low), high)
             out[j] = (step, self.clearance, min(max(0.5 * step / speed, ts_low), ts_high))
         return out
 

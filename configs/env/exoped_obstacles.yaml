@@ -3,21 +3,15 @@
 render_mode: null
 width: 480
 height: 480
-pilot_height: 1.75
-pilot_mass: 75.0
-pilot_height_range: null
-pilot_bmi_range: null
+pilot_height: null
+pilot_mass: null
+pilot_height_range: [1.55, 1.95]
+pilot_bmi_range: [18.5, 30.0]
 physics_dt: 0.001
 control_dt: 0.02
-step_length_range:
-- 0.0
-- 1.0
-clearance_range:
-- 0.02
-- 0.2
-step_time_range:
-- 0.5
-- 4.0
+step_length_range: [0.0, 1.0]
+clearance_range: [0.02, 0.2]
+step_time_range: [0.7, 4.0]
 peak_mode: exact
 min_remaining: 0.2
 kp: 4000.0
@@ -33,10 +27,8 @@ support_stiffness: 3000.0
 support_damping: 300.0
 friction: 1.0
 progress_weight: 1.0
-speed_command_range: null
-speed_command_period:
-- 3.0
-- 6.0
+speed_command_range: [0.1, 0.3]
+speed_command_period: [3.0, 6.0]
 stop_probability: 0.2
 speed_filter_time: 1.0
 tracking_weight: 1.0
@@ -50,17 +42,11 @@ slip_weight: 2.0
 fall_penalty: 50.0
 fall_height: 0.75
 max_pitch: 0.6
-reset_noise_scale: 0.0
+reset_noise_scale: 0.01
 n_obstacles: 6
-obstacle_height_range:
-- 0.03
-- 0.1
-obstacle_spacing_range:
-- 0.8
-- 1.6
-first_obstacle_range:
-- 0.6
-- 1.0
+obstacle_height_range: [0.02, 0.05]
+obstacle_spacing_range: [1.2, 2.4]
+first_obstacle_range: [0.6, 1.0]
 obstacle_depth: 0.1
 n_obstacles_observed: 2
 trip_penalty: 5.0
