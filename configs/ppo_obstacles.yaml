@@ -3,8 +3,9 @@
 # Exploration by generalized state-dependent noise (gSDE), re-sampled every 50 ticks (1 s,
 # about one stride), instead of fresh Gaussian noise every tick: the gait parameters are
 # re-chosen every 20 ms and the planner smooths away tick-to-tick noise (it explores little)
-# while it pays for it in jerk (reward_smoothness) and falls. log_std_init -2.5 gives an
-# action std of about 0.4 at the start; gamma 0.995 (4 s) values getting past an obstacle.
+# while it pays for it in jerk (reward_smoothness) and falls. log_std_init -3.5 gives an
+# action std of about 0.2 at the start; gamma 0.995 (4 s) values getting past an obstacle;
+# learning rate 1e-4 and minibatches of 1024 keep PPO's steps small (approx KL).
 algo: ppo
 seed: 0
 total_timesteps: 2000000
@@ -24,11 +25,11 @@ normalize:
 policy:
   net_arch: {pi: [128, 128], vf: [128, 128]}
   activation_fn: tanh
-  log_std_init: -2.5
+  log_std_init: -3.5
 hyperparams:
-  learning_rate: 3.0e-4
+  learning_rate: 1.0e-4
   n_steps: 256          # x 16 envs: a rollout of 4096 steps
-  batch_size: 256
+  batch_size: 1024
   n_epochs: 10
   gamma: 0.995
   gae_lambda: 0.95

@@ -665,6 +665,7 @@ class ExopedBatch:
             landing_committed=plan["locked"].any(axis=1),
             clearance_unreachable=plan["clearance_unreachable"].any(axis=1),
             tracking_error=np.sqrt((tracking * tracking).sum(axis=(1, 2)) / tracking[0].size),
+            jerk_sq=(plan["jerk"] * plan["jerk"]).sum(axis=2).sum(axis=1) / self.n_substeps,
             stride=plan["stride"][:, -1].copy(),
             fallen=fallen,
             winding_temperature=winding,

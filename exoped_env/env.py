@@ -147,6 +147,7 @@ class ExopedEnv(gym.Env):
     | step_time_clamped, landing_committed | ts was cut too short; the landing was locked | - |
     | clearance_unreachable | the swing foot was already above the asked clearance | - |
     | tracking_error | RMS joint setpoint minus joint angle over the tick | rad |
+    | jerk_sq | summed squared jerk of the six planned trajectories, mean over the tick | m^2/s^6 |
     | stride, fallen | index of the stride; the pilot fell | - |
     | winding_temperature, housing_temperature | per motor | deg C |
     | torque_limit | the driver's current limit after derating, joint side (4,) | N m |

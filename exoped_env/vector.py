@@ -100,6 +100,10 @@ class ExopedVectorEnv(VectorEnv):
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
         self.dt = self.core.dt
         self.model = self.core.model
+        self.index = self.core.index
+        self.drive = self.core.drive
+        if self.core.obstacles is not None:  # m, for baselines that plan steps
+            self.obstacle_depth = self.core.obstacles.depth
         self.physics = self.core.physics
         self.action_map = self.core.action_map
         self.observation_structure = self.core.observation_structure

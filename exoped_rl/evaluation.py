@@ -22,7 +22,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 import pickle
 import re
 import zipfile
@@ -35,29 +34,10 @@ import gymnasium as gym
 import numpy as np
 
 from exoped_rl.config import ConfigError, check_env_kwargs, config_from_dict, load_yaml
+from exoped_rl.episodes import METRICS, EpisodeMeter, EpisodeResult, run_episodes
 from exoped_rl.residual import ResidualPolicy
 from policies import is_baseline, make_baseline
 
-#: Metric -> (unit, description), in table order.
-METRICS: dict[str, tuple[str, str]] = {
-    "return": ("-", "sum of rewards"),
-    "distance": ("m", "pelvis x at the end minus at the start"),
-    "mean_speed": ("m/s", "distance / episode duration"),
-    "fell": ("-", "1 if the episode ended in a fall or a physics error"),
-    "trips": ("-", "frontal contacts with obstacles"),
-    "jerk_rms": ("m/s^3", "RMS over time of the norm of the six planned jerks"),
-    "energy": ("J", "electrical energy drawn by the four motors"),
-    "tracking_rms": ("deg", "RMS joint reference - measured angle"),
-    "length": ("ticks", "episode length"),
-    # what the policy asked of the hardware (audit), from the env's info
-    "hip_torque_ratio": ("-", "RMS hip torque / continuous rating (the worse hip)"),
-    "knee_torque_ratio": ("-", "RMS knee torque / continuous rating (the worse knee)"),
-    "at_torque_limit": ("-", "share of physics steps at a current or voltage limit (worst joint)"),
-    "peak_winding": ("deg C", "highest winding temperature"),
-    "slip": ("m", "sliding of the feet in contact, both feet"),
-    "ik_clamped": ("-", "share of ticks with a planned leg more than 1 mm out of reach"),
-}
-IK_CLAMP_AUDIT = 1e-3  # m: an IK clamp beyond this counts in the audit
 ALGORITHM_KEYS = (("policy_delay", "td3"), ("target_entropy", "sac"), ("clip_range", "ppo"))
 
 
@@ -81,15 +61,6 @@ class EpisodeTrace(NamedTuple):
     torque: np.ndarray  # (m, 4) N m
     current: np.ndarray  # (m, 4) A
     pelvis: np.ndarray  # (m, 2) world x, z, m
-
-
-class EpisodeResult(NamedTuple):
-    """The metrics of one episode (see ``METRICS``) and how it ended."""
-
-    seed: int
-    metrics: dict[str, float]
-    terminated: bool
-    physics_error: str
 
 
 @dataclass
@@ -300,37 +271,25 @@ def run_episode(
     """
     base = env.unwrapped
     obs, info = env.reset(seed=seed)
-    x0 = float(info["x_position"])
-    dt, drive = base.dt, base.drive
-    total, length, jerk_sq, tracking_sq, energy, substeps = 0.0, 0, 0.0, 0.0, 0.0, 0
-    torque_sq, at_limit, peak_winding, slip, ik_clamped = np.zeros(4), np.zeros(4), 0.0, 0.0, 0
+    meter = EpisodeMeter(1, base.dt, base.drive.continuous_torque, base.core.command is not None)
+    meter.start(np.array([info["x_position"]]))
+    live = np.ones(1, dtype=bool)
     ticks: dict[str, list[np.ndarray]] = {k: [] for k in EpisodeTrace._fields}
     frames = []
     if render_every > 0:
         frames.append(env.render())
-    start = True
+    start, length = True, 0
     while True:
         action, _ = policy.predict(
             obs, episode_start=np.array([start]), deterministic=deterministic
         )
         start = False
         obs, reward, terminated, truncated, info = env.step(action)
-        tick = base.last_tick
-        total += float(reward)
         length += 1
-        jerk_sq += float(np.sum(np.square(tick.planned_jerk)))
-        tracking_sq += float(info["tracking_error"]) ** 2 * tick.time.shape[0] * 4
-        energy += float(info["electrical_power"]) * dt
-        torque_sq += info["joint_torque_sq"]
-        at_limit += info["torque_at_limit"]
-        peak_winding = max(peak_winding, float(np.max(info["winding_temperature"])))
-        slip += float(info["slip"])
-        # the paper's hip path leaves the straight stance leg up to ~0.6 mm out of reach at
-        # mid-stance; a clamp that matters is one the foot's position can feel
-        ik_clamped += float(info["ik_excess"]) > IK_CLAMP_AUDIT
-        substeps += tick.time.shape[0]
+        meter.add(live, np.array([reward]), {k: np.asarray(v)[None] for k, v in info.items()})
         if record:
-            ticks["tick_time"].append(np.array([(length - 1) * dt]))
+            tick = base.last_tick
+            ticks["tick_time"].append(np.array([(length - 1) * base.dt]))
             ticks["params"].append(
                 np.array([[info["step_length"], info["clearance"], info["step_time"]]])
             )
@@ -339,32 +298,12 @@ def run_episode(
         if render_every > 0 and length % render_every == 0:
             frames.append(env.render())
         if terminated or truncated:
+            meter.end(live, np.array([terminated]))
             break
-    distance = float(info["x_position"]) - x0
-    error = str(info.get("physics_error", ""))
-    metrics = {
-        "return": total,
-        "distance": distance,
-        "mean_speed": distance / (length * dt),
-        "fell": float(bool(info.get("fallen")) or bool(error)),
-        "trips": float(info.get("trips", 0)),
-        "jerk_rms": math.sqrt(jerk_sq / max(substeps, 1)),
-        "energy": energy,
-        "tracking_rms": math.degrees(math.sqrt(tracking_sq / max(4 * substeps, 1))),
-        "length": float(length),
-        "hip_torque_ratio": float(np.sqrt(torque_sq[[0, 2]] / length).max())
-        / drive.continuous_torque,
-        "knee_torque_ratio": float(np.sqrt(torque_sq[[1, 3]] / length).max())
-        / drive.continuous_torque,
-        "at_torque_limit": float(at_limit.max()) / length,
-        "peak_winding": peak_winding,
-        "slip": slip,
-        "ik_clamped": ik_clamped / length,
-    }
     trace = None
     if record:
         trace = EpisodeTrace(*(np.concatenate(ticks[name]) for name in EpisodeTrace._fields))
-    return EpisodeResult(seed, metrics, bool(terminated), error), trace, frames
+    return meter.results([seed])[0], trace, frames
 
 
 def summarize(results: Sequence[EpisodeResult]) -> dict[str, dict[str, float]]:
@@ -582,15 +521,27 @@ def evaluate(
     files: list[Path] = []
     out.mkdir(parents=True, exist_ok=True)
     for p in loaded:
-        episode_results = []
-        for i, s in enumerate(seeds):
-            render = video_every if (video and i == 0) else 0
-            result, trace, frames = run_episode(
-                env, p.policy, s, deterministic=deterministic, record=i == 0, render_every=render
+        # the metrics: every episode side by side in a batched vector env
+        episode_results = run_episodes(
+            env_id,
+            kwargs,
+            p.policy,
+            seeds,
+            deterministic=deterministic,
+            max_episode_steps=max_episode_steps,
+            make_policy=_batch_policy(p),
+        )
+        if plots or video:  # episode 0 once more in the single env, recorded (and rendered)
+            render = video_every if video else 0
+            _, trace, frames = run_episode(
+                env,
+                p.policy,
+                seeds[0],
+                deterministic=deterministic,
+                record=True,
+                render_every=render,
             )
-            episode_results.append(result)
-            if trace is not None:
-                traces[p.label] = trace
+            traces[p.label] = trace
             if frames:
                 fps = max(1, round(1.0 / (env.unwrapped.dt * video_every)))
                 files.append(write_video(frames, out / "videos" / f"{_safe(p.label)}.mp4", fps))
@@ -626,6 +577,18 @@ def evaluate(
     files += figures
     files.append(write_report(out, results, table, figures, loaded))
     return Evaluation(results, table, files)
+
+
+def _batch_policy(p: LoadedPolicy) -> Any:
+    """How to build ``p`` on a batch's vector env (baselines read the env they drive)."""
+    if p.kind == "baseline":
+        return lambda venv: make_baseline(p.source, venv)
+    if p.residual is not None:
+        model, residual = p.policy.model, p.residual
+        return lambda venv: ResidualPolicy(
+            model, make_baseline(residual.base, venv), residual.scale, residual.step_time_scale
+        )
+    return None
 
 
 def _jsonable(data: Any) -> Any:
