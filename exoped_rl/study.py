@@ -1,0 +1,254 @@
+"""The learning study: trained runs and baselines on held-out episodes, with rliable statistics.
+
+    python -m exoped_rl.study --runs results/study/runs --out results/study/report
+
+For every task (env id) found among the run folders, the selected model of each run
+(``best_model.zip``, the rule of ``docs/learning_protocol.md``) and every baseline of
+``BASELINES`` walk the same test episodes (seeds ``TEST_SEED`` on, which neither training
+nor model selection used). Scores are the episode returns in a (runs x episodes) matrix,
+the episodes as rliable's "tasks". Written into ``--out``: ``study.json`` (every episode's
+metrics, the estimates), ``results.md`` (the tables), ``curves_<env id>.png`` (validation
+return against env steps and wall-clock time, one line per training seed).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from exoped_rl.episodes import EpisodeResult, run_episodes
+
+TEST_SEED = 2_000_000  # first test episode's seed
+N_TEST = 100  # test episodes per run and per baseline
+REPS = 2000  # bootstrap resamples
+BASELINES: dict[str, tuple[str, ...]] = {
+    "Exoped-v1": ("gait_library", "scaling", "constant", "experiment1", "experiment2"),
+    "ExopedObstacles-v1": (
+        "obstacle_aware",
+        "obstacle_aware:over=scaling",
+        "gait_library",
+        "scaling",
+        "constant",
+        "experiment1",
+        "experiment2",
+    ),
+}
+#: the reference baseline of each task's goal
+REFERENCE = {"Exoped-v1": "gait_library", "ExopedObstacles-v1": "obstacle_aware"}
+AUDIT = ("hip_torque_ratio", "knee_torque_ratio", "at_torque_limit", "peak_winding")
+
+
+def find_runs(folder: Path) -> dict[str, list[Path]]:
+    """Run folders under ``folder`` by env id, in seed order."""
+    from exoped_rl.config import config_from_dict, load_yaml
+
+    runs: dict[str, list[tuple[int, Path]]] = {}
+    for config_file in sorted(folder.glob("*/config.yaml")):
+        config = config_from_dict(load_yaml(config_file))
+        runs.setdefault(config.env.id, []).append((config.seed, config_file.parent))
+    return {env_id: [p for _, p in sorted(found)] for env_id, found in runs.items()}
+
+
+def _model_policy(run_dir: Path, env_id: str) -> tuple[Any, dict[str, Any]]:
+    """The selected model of a run and the env kwargs it was trained with."""
+    from exoped_rl.envs import make_env
+    from exoped_rl.evaluation import resolve_policy
+
+    probe = make_env(env_id)
+    try:
+        loaded = resolve_policy(str(run_dir), probe, env_id, which="best")
+    finally:
+        probe.close()
+    return loaded.policy, dict(loaded.env_kwargs or {})
+
+
+def evaluate_task(
+    env_id: str, run_dirs: Sequence[Path], baselines: Sequence[str], seeds: Sequence[int]
+) -> dict[str, list[list[EpisodeResult]]]:
+    """Episodes of every policy: ``{label: [episodes of run 0, of run 1, ...]}``."""
+    from policies import make_baseline
+
+    out: dict[str, list[list[EpisodeResult]]] = {}
+    kwargs: dict[str, Any] = {}
+    if run_dirs:
+        per_run = []
+        for run_dir in run_dirs:
+            policy, kwargs = _model_policy(run_dir, env_id)
+            per_run.append(run_episodes(env_id, kwargs, policy, seeds))
+            print(f"  {run_dir.name}: {np.mean([r.metrics['return'] for r in per_run[-1]]):.1f}")
+        out["PPO"] = per_run
+    for spec in baselines:
+        episodes = run_episodes(
+            env_id, kwargs, None, seeds, make_policy=lambda v, s=spec: make_baseline(s, v)
+        )
+        out[spec] = [episodes]
+        print(f"  {spec}: {np.mean([r.metrics['return'] for r in episodes]):.1f}")
+    return out
+
+
+def score_matrix(runs: Sequence[Sequence[EpisodeResult]], metric: str = "return") -> np.ndarray:
+    """(runs x episodes) matrix of one metric."""
+    return np.array([[r.metrics[metric] for r in episodes] for episodes in runs], dtype=float)
+
+
+def statistics(
+    episodes: Mapping[str, Sequence[Sequence[EpisodeResult]]], learner: str = "PPO", seed: int = 0
+) -> dict[str, dict[str, Any]]:
+    """IQM of the return with its 95 % stratified-bootstrap interval (over runs and episodes)
+    per policy, and the probability that ``learner`` improves on each baseline."""
+    from rliable import library as rly
+    from rliable import metrics
+
+    scores = {label: score_matrix(runs) for label, runs in episodes.items()}
+    np.random.seed(seed)  # rliable's resampling draws from numpy's global generator
+
+    def iqm(x: np.ndarray) -> np.ndarray:
+        return np.array([metrics.aggregate_iqm(x)])
+
+    point, interval = rly.get_interval_estimates(scores, iqm, task_bootstrap=True, reps=REPS)
+    out: dict[str, dict[str, Any]] = {}
+    for label in scores:
+        out[label] = {
+            "iqm_return": float(point[label][0]),
+            "iqm_ci": [float(interval[label][0][0]), float(interval[label][1][0])],
+        }
+    if learner in scores:
+        pairs = {label: [scores[learner], s] for label, s in scores.items() if label != learner}
+
+        def improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
+            return np.array([metrics.probability_of_improvement(x, y)])
+
+        if pairs:
+            p_point, p_interval = rly.get_interval_estimates(pairs, improvement, reps=REPS)
+            for label in pairs:
+                out[label]["p_improvement"] = float(p_point[label][0])
+                out[label]["p_improvement_ci"] = [
+                    float(p_interval[label][0][0]),
+                    float(p_interval[label][1][0]),
+                ]
+    for label, runs in episodes.items():
+        flat = [r for run in runs for r in run]
+        distance = sum(max(r.metrics["distance"], 0.0) for r in flat)
+        out[label].update(
+            mean_return=float(np.mean([r.metrics["return"] for r in flat])),
+            speed_error=float(np.sqrt(np.mean([r.metrics["speed_error"] ** 2 for r in flat]))),
+            falls=int(sum(r.metrics["fell"] for r in flat)),
+            episodes=len(flat),
+            trips_per_m=float(sum(r.metrics["trips"] for r in flat) / max(distance, 1e-9)),
+            distance=float(np.mean([r.metrics["distance"] for r in flat])),
+            **{k: float(np.mean([r.metrics[k] for r in flat])) for k in AUDIT},
+            peak_winding_max=float(max(r.metrics["peak_winding"] for r in flat)),
+            runs=[float(np.mean([r.metrics["return"] for r in run])) for run in runs],
+        )
+    return out
+
+
+def results_table(env_id: str, stats: Mapping[str, Mapping[str, Any]]) -> str:
+    """Markdown table of one task's statistics."""
+    header = (
+        "| policy | IQM return [95 % CI] | P(PPO > policy) [95 % CI] | speed error m/s | "
+        "falls | trips/m | hip RMS/rated | knee RMS/rated | at limit | winding max C |"
+    )
+    lines = [header, "|" + "---|" * 10]
+    for label, s in stats.items():
+        p = "-"
+        if "p_improvement" in s:
+            lo, hi = s["p_improvement_ci"]
+            p = f"{s['p_improvement']:.2f} [{lo:.2f}, {hi:.2f}]"
+        lo, hi = s["iqm_ci"]
+        lines.append(
+            f"| {label} | {s['iqm_return']:.1f} [{lo:.1f}, {hi:.1f}] | {p} | "
+            f"{s['speed_error']:.3f} | {s['falls']}/{s['episodes']} | {s['trips_per_m']:.2f} | "
+            f"{s['hip_torque_ratio']:.2f} | {s['knee_torque_ratio']:.2f} | "
+            f"{s['at_torque_limit']:.1%} | {s['peak_winding_max']:.0f} |"
+        )
+    return "\n".join(lines)
+
+
+def read_curve(run_dir: Path) -> np.ndarray:
+    """A run's learning curve ``(k, 4)``: step, wall-clock s, mean and std return."""
+    path = run_dir / "eval" / "curve.csv"
+    if not path.is_file():
+        return np.zeros((0, 4))
+    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+
+
+def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path) -> Path:
+    """Validation return against env steps and wall-clock minutes, a line per seed."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    for run_dir in run_dirs:
+        curve = read_curve(run_dir)
+        if curve.size == 0:
+            continue
+        label = run_dir.name.split("_")[2]  # s<seed>
+        axes[0].plot(curve[:, 0] / 1e6, curve[:, 2], marker=".", label=label)
+        axes[1].plot(curve[:, 1] / 60.0, curve[:, 2], marker=".", label=label)
+    axes[0].set_xlabel("env steps (millions)")
+    axes[1].set_xlabel("wall-clock time (min)")
+    axes[0].set_ylabel("mean validation return (10 episodes)")
+    axes[0].legend(title="training seed", fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.suptitle(f"{env_id}: PPO learning curves")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def run_study(
+    runs_folder: Path, out: Path, episodes: int = N_TEST, seed: int = TEST_SEED
+) -> dict[str, Any]:
+    """Evaluate every task found in ``runs_folder``; write ``study.json``, ``results.md``,
+    the curves into ``out``; return the statistics."""
+    out.mkdir(parents=True, exist_ok=True)
+    seeds = [seed + i for i in range(episodes)]
+    report: dict[str, Any] = {"test_seeds": [seeds[0], seeds[-1]], "tasks": {}}
+    lines = [f"Test episodes: seeds {seeds[0]}-{seeds[-1]}, {episodes} per run and baseline.", ""]
+    for env_id, run_dirs in find_runs(runs_folder).items():
+        print(f"{env_id}: {len(run_dirs)} runs")
+        episodes_by_policy = evaluate_task(env_id, run_dirs, BASELINES.get(env_id, ()), seeds)
+        stats = statistics(episodes_by_policy)
+        curve = plot_curves(env_id, run_dirs, out / f"curves_{env_id}.png")
+        curves = {d.name: read_curve(d).tolist() for d in run_dirs}
+        report["tasks"][env_id] = {
+            "runs": [str(d) for d in run_dirs],
+            "statistics": stats,
+            "curves": curves,
+            "episodes": {
+                label: [[r._asdict() for r in run] for run in runs]
+                for label, runs in episodes_by_policy.items()
+            },
+        }
+        lines += [f"## {env_id}", "", results_table(env_id, stats), "", f"![]({curve.name})", ""]
+    (out / "study.json").write_text(json.dumps(report, indent=1) + "\n")
+    (out / "results.md").write_text("\n".join(lines))
+    return report
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", type=Path, required=True, help="folder of run folders")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument("--episodes", type=int, default=N_TEST, help="test episodes")
+    parser.add_argument("--seed", type=int, default=TEST_SEED, help="seed of test episode 0")
+    args = parser.parse_args(argv)
+    run_study(args.runs, args.out, args.episodes, args.seed)
+    print((args.out / "results.md").read_text())
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
