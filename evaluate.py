@@ -5,11 +5,14 @@
         --env Exoped-v1 --episodes 5 --out results/compare --video
 
 A POLICY is a run folder of train.py (its best model; --which final for the final one), a
-model file (.zip; VecNormalize statistics from <stem>_vecnormalize.pkl beside it) or a
-baseline: experiment1, experiment2, constant[:step_length=..,clearance=..,step_time=..],
-obstacle_aware[:key=value,...]. Episode i of every policy starts from reset(seed=SEED + i).
+model file (.zip; VecNormalize statistics from <stem>_vecnormalize.pkl beside it), a shipped
+policy pretrained:<env id> (e.g. pretrained:Exoped-v1) or a baseline: experiment1,
+experiment2, constant[:step_length=..,clearance=..,step_time=..], gait_library, scaling,
+obstacle_aware[:over=gait_library|scaling|constant,...]. Episode i of every policy starts
+from reset(seed=SEED + i); the episodes run side by side in one batched vector env.
 
-Prints the table (return, distance, speed, falls, trips, jerk, energy, length) and writes
+Prints the table (return, distance, speed, speed error, falls, trips, jerk, energy, the
+hardware audit, length) and writes
 results.json, summary.csv, episodes.csv, table.txt, report.md and plots/ (gait parameters,
 x and y of the joints, per joint reference/measured angle, control signal and current, as
 the paper's Figs. 14-21) into --out; --video adds videos/<policy>.mp4 of episode 0 (set

@@ -236,7 +236,9 @@ def _make_env(env_id: str) -> gym.Env:
 
 
 def _constant_action(env: gym.Env, params: GaitParams) -> np.ndarray:
-    return np.clip(env.unwrapped.action_map.to_action(params), -1.0, 1.0).astype(np.float32)
+    u = env.unwrapped
+    action = u.action_map.to_action(params, u.step_length_scale)
+    return np.clip(action, -1.0, 1.0).astype(np.float32)
 
 
 # ----------------------------------------------------------------------------- group: rtf

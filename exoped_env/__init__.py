@@ -12,7 +12,7 @@ Importing the package registers the environments with Gymnasium::
 
 import gymnasium
 
-__version__ = "0.2.0"
+__version__ = "0.3.0"
 
 MAX_EPISODE_STEPS = 1000  # control ticks: 20 s at the default 20 ms tick
 

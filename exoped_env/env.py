@@ -47,8 +47,8 @@ PILOT_BMI_RANGE = (18.5, 30.0)
 #: m/s, the commanded walking speeds: the gait library walks every height band at 0.3 m/s
 #: within 1.2x the drives' continuous rating (docs/gait_library.md)
 SPEED_COMMAND_RANGE = (0.1, 0.3)
-#: m, ExopedObstacles-v1's default range of Ls (reference pilot): a foot lands up to 0.5 m ahead of the other,
-#: room for the stance toe, an obstacle and the landing heel.
+#: m, ExopedObstacles-v1's default range of Ls (reference pilot): a foot lands up to 0.5 m
+#: ahead of the other, room for the stance toe, an obstacle and the landing heel.
 OBSTACLES_STEP_LENGTH_RANGE = (0.0, 1.0)
 # what a user may write into env.data between ticks (state, pushes, forces); it reaches the
 # simulation at the next step or reset
@@ -56,7 +56,13 @@ _USER_FIELDS = ("qpos", "qvel", "act", "xfrc_applied", "qfrc_applied")
 
 
 class ExopedEnv(gym.Env):
-    """Exoped-v1: walk a pilot in the Exoped exoskeleton forward on level ground.
+    """Exoped-v1: walk a patient in the Exoped exoskeleton on level ground at the commanded speed.
+
+    Each episode draws a patient (height and body mass index, Winter's segment fractions:
+    the simulated body, the planner's leg lengths and the inverse kinematics are all that
+    patient's) and the user's intent, a walking speed commanded through the episode (new
+    every few seconds, stops included). The agent sees both, and is paid for walking at the
+    commanded speed within what the drives can do.
 
     Each control tick (default 20 ms) the agent chooses the three walking parameters of
     Kazemi and Ozgoli's gait planner: step length Ls, foot clearance Hs and step time ts. The
@@ -68,8 +74,8 @@ class ExopedEnv(gym.Env):
     limit and the winding's heating, all inside ``mj_step``; the housing's slower thermal
     node and the driver's derating of the current limit as the winding heats run once per
     tick (``exoped_env.actuators``). Parameters may change every tick: the planner keeps the
-    motion C2. The MuJoCo model is a sagittal-plane pilot (Winter's anthropometry, default
-    1.75 m, 75 kg) wearing the exoskeleton, with passive spring-damper ankles and foot-ground
+    motion C2. The MuJoCo model is a sagittal-plane pilot (Winter's anthropometry) wearing
+    the exoskeleton, with passive spring-damper ankles and foot-ground
     contact; parallel bars hold the torso upright and the pilot's arms on them push the pelvis
     along its planned motion (``arm_support``, a force limited to a share of body weight).
 
@@ -78,9 +84,13 @@ class ExopedEnv(gym.Env):
 
     | index | parameter | default range | unit |
     |---|---|---|---|
-    | 0 | step length Ls | 0.0 - 0.8 | m |
+    | 0 | step length Ls | (0.0 - 0.9) x pilot height / 1.75 m | m |
     | 1 | foot clearance Hs | 0.02 - 0.2 | m |
-    | 2 | step time ts | 0.5 - 4.0 | s |
+    | 2 | step time ts | 0.7 - 4.0 | s |
+
+    The step-length range is scaled by the pilot's height over the reference 1.75 m
+    (``env.step_length_scale``; leg lengths scale with height), so the zero action, the
+    middle of every range, is the same slow walk (about 0.1 m/s) for every patient.
 
     Finite actions outside [-1, 1] are clipped into the safe ranges and reported in
     ``info["action_clipped"]``; NaN or infinite actions raise ``ValueError``. The swing foot
@@ -91,7 +101,7 @@ class ExopedEnv(gym.Env):
     the action.
 
     ## Observation Space
-    ``Box(-10, 10, (25,), float64)`` (``ExopedObstacles-v1`` adds obstacle readings), what
+    ``Box(-10, 10, (29,), float64)`` (``ExopedObstacles-v1`` adds obstacle readings), what
     the exoskeleton senses or knows, each divided by a fixed scale so that typical values are
     O(1), then clipped to [-10, 10]. ``env.observation_structure`` holds this table (name,
     slice, unit, scale) for code that reads observations:
@@ -109,12 +119,23 @@ class ExopedEnv(gym.Env):
     | 14-16 | gait parameters in force (Ls, Hs, ts) in action units | - | 1 |
     | 17-20 | right ankle x, z and left ankle x, z relative to the hip (kinematics) | m | 0.5 |
     | 21-24 | winding temperature above ambient, joint order (drive sensors) | K | 100 |
+    | 25 | speed_command: the commanded walking speed | m/s | 1 |
+    | 26 | walking_speed: pelvis forward speed, low-pass filtered | m/s | 1 |
+    | 27 | pilot_height: this episode's patient | m | 1 |
+    | 28 | pilot_mass: this episode's patient | kg | 100 |
+
+    Without a speed command (``speed_command_range=None``) entries 25-26 are absent; the
+    obstacle task puts its readings before them (see ``observation_structure``).
 
     ## Rewards
     The sum of the terms below, each reported in ``info`` as ``reward_<name>`` (their sum is
     the reward); weights are keyword arguments:
 
-    - ``reward_progress = progress_weight * v``: mean forward pelvis velocity (m/s).
+    - ``reward_tracking = tracking_weight * exp(-((v - v_cmd) / tracking_width)^2)``: v is
+      the pelvis speed low-pass filtered over ``speed_filter_time`` (a stride's stop-and-go
+      is no error), v_cmd the command; 1 per tick at the commanded speed.
+    - Without a speed command (``speed_command_range=None``) ``reward_progress =
+      progress_weight * v`` (mean forward pelvis velocity, m/s) replaces it.
     - ``reward_smoothness = -smoothness_weight * log(1 + J / jerk_scale^2)``: J is the mean
       over the tick of the summed squared jerk of the six planned trajectories (m^2/s^6).
       The log has no flat region: a jerkier plan always costs more.
@@ -128,10 +149,6 @@ class ExopedEnv(gym.Env):
       over feet): distance gained by a sliding stance foot does not pay.
     - ``reward_fall = -fall_penalty`` on the tick the pilot falls (or the physics fails).
     - ``ExopedObstacles-v1`` adds ``reward_trip = -trip_penalty * (new trips this tick)``.
-    - With a speed command (``speed_command_range``), ``reward_tracking = tracking_weight *
-      exp(-((v - v_cmd) / tracking_width)^2)`` replaces ``reward_progress``: v is the pelvis
-      speed low-pass filtered over ``speed_filter_time``, v_cmd the command, and the
-      observation ends with both (m/s, scale 1): ``speed_command``, ``walking_speed``.
 
     ## Info
     Per tick, besides the ``reward_<name>`` terms (arrays over joints in joint order):
@@ -161,8 +178,9 @@ class ExopedEnv(gym.Env):
 
     ## Starting State
     Standing with straight legs and the feet together, right ankle at x = 0, the right leg
-    about to swing, motors at the ambient temperature. With ``reset_noise_scale > 0`` the
-    actuated joint angles and all joint velocities get uniform noise of that size.
+    about to swing, motors at the ambient temperature; then the actuated joint angles and
+    all joint velocities get uniform noise of ``reset_noise_scale`` (rad, rad/s; 0: none).
+    The patient, the first command and the noise come from the reset's seed.
 
     ## Episode End
     Terminates on a fall (pelvis below ``fall_height`` times its standing height, or
@@ -177,14 +195,14 @@ class ExopedEnv(gym.Env):
     |---|---|---|---|
     | render_mode | None | - | "rgb_array" (offscreen) or "human" |
     | width, height | 480, 480 | px | rendered image size |
-    | pilot_height, pilot_mass | 1.75, 75.0 | m, kg | pilot (Winter's segment fractions) |
-    | pilot_height_range | None | m | a pilot per episode, height uniform in this range |
-    | pilot_bmi_range | None | kg/m^2 | and body mass index uniform in this (both or none) |
+    | pilot_height, pilot_mass | None, None | m, kg | fix one pilot (mass: 75 x (h/1.75)^2) |
+    | pilot_height_range | (1.55, 1.95) | m | else a pilot per episode, height uniform here |
+    | pilot_bmi_range | (18.5, 30.0) | kg/m^2 | and body mass index uniform here |
     | physics_dt | 0.001 | s | physics and driver PID step |
     | control_dt | 0.02 | s | agent's step; an integer multiple of physics_dt |
-    | step_length_range | (0.0, 0.8) | m | action range of Ls |
+    | step_length_range | (0.0, 0.9) | m | action range of Ls (1.75 m pilot; scaled) |
     | clearance_range | (0.02, 0.2) | m | action range of Hs |
-    | step_time_range | (0.5, 4.0) | s | action range of ts |
+    | step_time_range | (0.7, 4.0) | s | action range of ts |
     | peak_mode | "exact" | - | "exact" or "paper" (eq. 20 as printed) clearance weight |
     | min_remaining | 0.2 | s | shortest end of a stride cut short by ts |
     | kp, ki, kd | 4000, 4000, 400 | N m/rad, N m/(rad s), N m s/rad | joint PID gains |
@@ -196,7 +214,7 @@ class ExopedEnv(gym.Env):
     | support_stiffness, support_damping | 3000, 300 | N m/rad, N m s/rad | torso support |
     | friction | 1.0 | - | foot-ground sliding friction |
     | progress_weight | 1.0 | per m/s | reward_progress (without a speed command) |
-    | speed_command_range | None | m/s | a commanded speed, drawn in this range (None: none) |
+    | speed_command_range | (0.1, 0.3) | m/s | commanded speeds, uniform (None: no command) |
     | speed_command_period | (3.0, 6.0) | s | time between commands, uniform |
     | stop_probability | 0.2 | - | chance that a new command is 0 (stop) |
     | speed_filter_time | 1.0 | s | time constant of the walking speed that is tracked |
@@ -209,9 +227,14 @@ class ExopedEnv(gym.Env):
     | fall_penalty | 50.0 | - | reward_fall on a fall |
     | fall_height | 0.75 | - | fall below this fraction of the standing pelvis height |
     | max_pitch | 0.6 | rad | fall beyond this torso pitch |
-    | reset_noise_scale | 0.0 | rad, rad/s | uniform noise on the start |
+    | reset_noise_scale | 0.01 | rad, rad/s | uniform noise on the start |
 
     ## Version History
+    - v1 (since exoped 0.3): a patient and a speed command per episode, both observed;
+      speed tracking instead of distance as the reward; start noise 0.01; the step-length
+      range scaled per patient and the ranges centred on a walking gait. Before, v1 had one
+      pilot, no command and a still start: pass ``pilot_height=1.75,
+      speed_command_range=None, reset_noise_scale=0.0`` and the old ranges for that task.
     - v1: the drives are MuJoCo DC motors with the EC 90 flat's voltage and current limits,
       winding heating, a housing thermal node and current derating; the arms' horizontal
       support; winding temperatures in the observation; reward terms for heat, overload and
@@ -342,6 +365,22 @@ class ExopedEnv(gym.Env):
         return self._gait_face
 
     @property
+    def step_length_scale(self) -> float:
+        """This episode's pilot height over the reference (1.75 m): the factor on the action
+        map's step-length range (``action_map.to_action(params, env.step_length_scale)``)."""
+        return float(self.core.step_length_scale[0])
+
+    @property
+    def pilot_height(self) -> float:
+        """This episode's pilot height (m)."""
+        return float(self.core.pilot_height[0])
+
+    @property
+    def pilot_mass(self) -> float:
+        """This episode's pilot mass (kg)."""
+        return float(self.core.pilot_mass[0])
+
+    @property
     def last_tick(self) -> Any:
         """What happened in the substeps of the last tick (``batch_env.TickRecord``), or None."""
         tick = self.core.last_tick
@@ -453,16 +492,19 @@ class ExopedObstaclesEnv(ExopedEnv):
 
     | argument | default | unit | meaning |
     |---|---|---|---|
-    | step_length_range | (0.0, 1.0) | m | action range of Ls (Exoped-v1: (0.0, 0.8)) |
+    | step_length_range | (0.0, 1.0) | m | action range of Ls, 1.75 m pilot (Exoped-v1: 0.9) |
     | n_obstacles | 6 | - | obstacles in the model (recycled along the course) |
-    | obstacle_height_range | (0.03, 0.10) | m | uniform obstacle heights |
-    | obstacle_spacing_range | (0.8, 1.6) | m | uniform gaps between obstacles' near faces |
+    | obstacle_height_range | (0.02, 0.05) | m | uniform obstacle heights (sills, curbs) |
+    | obstacle_spacing_range | (1.2, 2.4) | m | uniform gaps between obstacles' near faces |
     | first_obstacle_range | (0.6, 1.0) | m | distance of the first obstacle from the start |
     | obstacle_depth | 0.1 | m | obstacle length along x |
     | n_obstacles_observed | 2 | - | obstacles in the observation |
     | trip_penalty | 5.0 | - | reward_trip per trip |
 
     ## Version History
+    - v1 (since exoped 0.3): as Exoped-v1 (patient, command, start noise); obstacles 2-5 cm
+      high, 1.2-2.4 m apart (were 3-10 cm, 0.8-1.6 m: under the drive limits no baseline
+      crossed them without stalling the drives).
     - v1: as Exoped-v1; trips are detected in every physics step (contact sensors), not
       only at the end of a tick.
     - v0: initial release.

@@ -159,21 +159,28 @@ class SimulatedRun(NamedTuple):
     fell: bool
 
 
+#: The paper's setting: one pilot (the model's 1.75 m, 75 kg), no speed command, a still start
+PAPER_TASK = {"pilot_height": 1.75, "speed_command_range": None, "reset_noise_scale": 0.0}
+
+
 def simulate_experiment(experiment: str, **env_kwargs) -> SimulatedRun:
-    """Drive ``Exoped-v1`` through an experiment's schedule, one action per control tick."""
+    """Drive ``Exoped-v1`` through an experiment's schedule, one action per control tick.
+
+    The env is ``PAPER_TASK`` updated by ``env_kwargs``.
+    """
     import gymnasium as gym
 
     import exoped_env  # noqa: F401  (registers the ids)
 
     schedule, duration = SCHEDULES[experiment]
-    env = gym.make("Exoped-v1", **env_kwargs)
+    env = gym.make("Exoped-v1", **{**PAPER_TASK, **env_kwargs})
     u = env.unwrapped
     env.reset(seed=0)
     logs: dict[str, list[np.ndarray]] = {k: [] for k in SimulatedRun._fields[:9]}
     fell = False
     for i in range(int(round(duration / u.dt))):
         p = params_at(schedule, i * u.dt)
-        action = np.clip(u.action_map.to_action(p), -1.0, 1.0)
+        action = np.clip(u.action_map.to_action(p, u.step_length_scale), -1.0, 1.0)
         _, _, terminated, _, _ = env.step(action)
         tick = u.last_tick
         logs["time"].append(tick.time)

@@ -126,7 +126,7 @@ class EpisodeMeter:
         self.x[m] = info["x_position"][m]
         if "trips" in info:
             self.trips[m] = info["trips"][m]
-        error = np.asarray(info["physics_error"]) != ""
+        error = np.asarray(info.get("physics_error", np.full(self.n, ""))) != ""
         self.fell[m] = (info["fallen"] | error)[m]
         for i in np.flatnonzero(m & error).tolist():
             self.errors[i] = str(info["physics_error"][i])

@@ -7,8 +7,10 @@ A policy is named by a string (``resolve_policy``):
 - a model file ``*.zip`` (the algorithm is read from the file; VecNormalize statistics are
   taken from ``<stem>_vecnormalize.pkl`` beside it, and the run's config from the folders
   above it if there is one);
+- ``pretrained:<env id>``: the policy shipped for that task in ``policies/pretrained/``
+  (model, normalisation statistics, config, provenance; ``docs/learning_results.md``);
 - a baseline: ``experiment1``, ``experiment2``, ``constant[:key=value,...]``,
-  ``obstacle_aware[:...]`` (see ``policies``).
+  ``obstacle_aware[:...]``, ``gait_library``, ``scaling`` (see ``policies``).
 
 Episode ``i`` of every policy starts from ``env.reset(seed=seed + i)``, so all policies meet
 the same episodes and the same call gives the same numbers. Metrics per episode (``METRICS``):
@@ -183,8 +185,28 @@ def load_model(model_path: Path, observation_shape: tuple[int, ...]) -> Normaliz
     return NormalizedModel(model, normalizer)
 
 
+PRETRAINED = Path(__file__).resolve().parent.parent / "policies" / "pretrained"
+
+
+def pretrained_path(spec: str) -> Path:
+    """The model file of ``pretrained:<env id>`` (``policies/pretrained/<env id>/model.zip``)."""
+    name = spec.partition(":")[2]
+    folder = PRETRAINED / name
+    if not name or not (folder / "model.zip").is_file():
+        known = sorted(p.name for p in PRETRAINED.glob("*") if (p / "model.zip").is_file())
+        raise EvaluationError(
+            f"no pretrained policy {name!r}; known: {', '.join(f'pretrained:{k}' for k in known)}"
+        )
+    return folder / "model.zip"
+
+
 def resolve_policy(spec: str, env: gym.Env, env_id: str, which: str = "best") -> LoadedPolicy:
-    """Turn a policy string (run folder, model file, baseline) into a ``LoadedPolicy``."""
+    """Turn a policy string (run folder, model file, ``pretrained:<env id>``, baseline) into
+    a ``LoadedPolicy``."""
+    if spec.startswith("pretrained:"):
+        loaded = resolve_policy(str(pretrained_path(spec)), env, env_id, which)
+        loaded.label = spec
+        return loaded
     path = Path(spec)
     shape = tuple(env.observation_space.shape)
     if path.is_dir() or path.suffix == ".zip" or (path.exists() and not is_baseline(spec)):
@@ -321,6 +343,7 @@ _TABLE = (
     ("return", "return", "{:.1f}"),
     ("distance", "distance m", "{:.2f}"),
     ("mean_speed", "speed m/s", "{:.3f}"),
+    ("speed_error", "speed err m/s", "{:.3f}"),
     ("fell", "falls", None),
     ("trips", "trips", "{:.1f}"),
     ("jerk_rms", "jerk m/s^3", "{:.3g}"),

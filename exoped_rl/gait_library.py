@@ -36,9 +36,15 @@ def evaluate_grid(
 
     n = len(gaits)
     venv = ExopedVectorEnv(
-        n, pilot_height_range=(height, height), pilot_bmi_range=(BMI, BMI), max_episode_steps=None
+        n,
+        pilot_height=height,
+        pilot_mass=BMI * height * height,
+        speed_command_range=None,
+        reset_noise_scale=0.0,
+        max_episode_steps=None,
     )
-    actions = np.clip(venv.action_map.to_action(np.array(gaits, dtype=np.float64)), -1.0, 1.0)
+    values = np.array(gaits, dtype=np.float64)
+    actions = np.clip(venv.action_map.to_action(values, venv.core.step_length_scale), -1.0, 1.0)
     venv.reset(seed=seed)
     x0 = venv.core.physics.qpos[:, venv.core.index.root_qpos[0]].copy()
     alive = np.ones(n, dtype=bool)

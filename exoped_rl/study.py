@@ -106,7 +106,7 @@ def statistics(
     from rliable import metrics
 
     scores = {label: score_matrix(runs) for label, runs in episodes.items()}
-    np.random.seed(seed)  # rliable's resampling draws from numpy's global generator
+    np.random.seed(seed)  # noqa: NPY002 (rliable resamples with numpy's global generator)
 
     def iqm(x: np.ndarray) -> np.ndarray:
         return np.array([metrics.aggregate_iqm(x)])

@@ -405,12 +405,14 @@ class SeededEvalCallback(EvalCallback):
         every = self.eval_freq
         self.eval_freq = 1  # EvalCallback._on_step evaluates when n_calls % eval_freq == 0
         wall = self._wall_offset + time.monotonic() - self._started  # before the evaluation
+        done_before = len(self.evaluations_results)
         try:
             return super()._on_step()
         finally:
             self.eval_freq = every
             self.last_eval_step = self.num_timesteps
-            if self.log_path is not None and self.evaluations_results:
+            # a row only for an evaluation that completed (not one a Ctrl-C cut short)
+            if self.log_path is not None and len(self.evaluations_results) > done_before:
                 returns = np.asarray(self.evaluations_results[-1], dtype=np.float64)
                 curve = Path(self.log_path).parent / "curve.csv"
                 new = not curve.is_file()

@@ -42,6 +42,7 @@ _OBSTACLE = obstacle_observation(1)
 OBSTACLE_DISTANCE_SCALE = _OBSTACLE["obstacle_0_distance"].scale[0]  # m
 OBSTACLE_HEIGHT_SCALE = _OBSTACLE["obstacle_0_height"].scale[0]  # m
 SENSOR_RANGE = 3.0  # m: the distance reported when no obstacle is seen
+PILOT_HEIGHT_LIMITS = (1.4, 2.1)  # m: the heights the env accepts
 
 #: The constant gait NOTES.md measured walking in a prototype (about 0.18 m/s).
 DEFAULT_CONSTANT_GAIT = GaitParams(step_length=0.6, clearance=0.1, step_time=1.2)
@@ -54,8 +55,8 @@ class GaitContext:
     Attributes:
         action_map: the env's map between actions and gait parameters.
         dt: control period (s), one ``predict`` call per period.
-        toe: how far the toe is ahead of the ankle (m).
-        heel: how far the heel is behind the ankle (m).
+        toe: how far the toe is ahead of the ankle (m), for the reference 1.75 m pilot.
+        heel: how far the heel is behind the ankle (m), same pilot (feet scale with height).
         obstacle_depth: obstacle length along x (m); None on level ground.
     """
 
@@ -128,7 +129,7 @@ class BaselinePolicy:
         f = self._pilot_height_field
         if f is None:
             return np.ones(observations.shape[0])
-        return step_length_scale(observations[:, f.index.start] * f.scale[0])
+        return step_length_scale(_pilot_heights(observations[:, f.index.start] * f.scale[0]))
 
     def reset(self) -> None:
         """Forget all per-environment state (the next call starts new episodes everywhere)."""
@@ -289,7 +290,9 @@ class _PilotAndCommand(_StrideHeld):
         if self._height is None:
             heights = np.full(rows.size, self.pilot_height)
         else:
-            heights = observations[rows, self._height.index.start] * self._height.scale[0]
+            heights = _pilot_heights(
+                observations[rows, self._height.index.start] * self._height.scale[0]
+            )
         if self._command is None:
             speeds = np.full(rows.size, self.nominal_speed)
         else:
@@ -450,8 +453,9 @@ class ObstacleAwareGait(_StrideHeld):
         half = self._half_steps * scale  # candidate landings of this pilot
         s1 = half  # landing of this stride's swing foot (stance foot at 0)
         s2 = s1[:, None] + half[None, :]  # next swing: the stance foot, past s1
-        cost1, height1 = self._swing_cost(s0, 0.0, s1, obstacles, nominal.step_length)
-        cost2, _ = self._swing_cost(0.0, s1[:, None], s2, obstacles, nominal.step_length)
+        foot = (self.context.toe * scale, self.context.heel * scale)  # this pilot's feet
+        cost1, height1 = self._swing_cost(s0, 0.0, s1, obstacles, nominal.step_length, foot)
+        cost2, _ = self._swing_cost(0.0, s1[:, None], s2, obstacles, nominal.step_length, foot)
         total = cost1[:, None] + cost2
         flat = int(np.argmin(total))
         if not math.isfinite(float(total.flat[flat])):
@@ -471,13 +475,14 @@ class ObstacleAwareGait(_StrideHeld):
         landing: np.ndarray,
         obstacles: np.ndarray,
         nominal_step: float,
+        foot: tuple[float, float],
     ) -> tuple[np.ndarray, np.ndarray]:
         """Cost of swinging a foot from ``start`` to each ``landing`` past the stance foot.
 
         Returns the cost (inf where infeasible) and the highest obstacle crossed (0 if none),
         both of the shape of ``landing``.
         """
-        toe, heel = self.context.toe, self.context.heel
+        toe, heel = foot  # m: toe ahead of and heel behind the ankle
         near, far, h = (obstacles[:, k] for k in range(3))
         land = landing[..., None]
         # Swept: ahead of the foot's heel at lift-off and behind its toe at landing.
@@ -501,6 +506,11 @@ class ObstacleAwareGait(_StrideHeld):
         step_length = 2.0 * (landing - stance)
         cost = ((step_length - nominal_step) / 0.1) ** 2 + crossing_cost.sum(axis=-1)
         return np.where(infeasible, np.inf, cost), height
+
+
+def _pilot_heights(observed: np.ndarray) -> np.ndarray:
+    """Observed pilot heights (m), kept inside the range a pilot model can have."""
+    return np.clip(np.nan_to_num(observed, nan=PILOT_HEIGHT_LIMITS[0]), *PILOT_HEIGHT_LIMITS)
 
 
 def _check_in_map(params: GaitParams, action_map: ActionMap) -> None:

@@ -33,7 +33,7 @@ def run(env: ExopedEnv, policy, ticks: int = 1000, seed: int = 0):
 
 
 def main() -> int:
-    env = ExopedEnv()
+    env = ExopedEnv(pilot_height=1.75)  # the reference pilot: the action map's scale is 1
 
     def constant(ls: float, hs: float, ts: float):
         action = np.clip(env.action_map.to_action(GaitParams(ls, hs, ts)), -1.0, 1.0)

@@ -13,6 +13,8 @@ from gymnasium.vector import AutoresetMode
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.vector import ExopedVectorEnv
 
+from conftest import FIXED_TASK
+
 IDS = ("Exoped-v1", "ExopedObstacles-v1")
 # falls come early with a high fall line, truncations with short episodes: both autoreset
 KWARGS = {"fall_height": 0.97, "reset_noise_scale": 0.02}
@@ -86,7 +88,10 @@ def test_a_batch_of_8_is_8_single_envs_bit_for_bit_through_autoresets(env_id):
 
 
 def test_same_step_autoreset_reports_the_final_observation():
-    venv = ExopedVectorEnv(4, max_episode_steps=5, autoreset_mode=AutoresetMode.SAME_STEP)
+    # the fixed task: every episode starts the same, so the new first observations are known
+    venv = ExopedVectorEnv(
+        4, max_episode_steps=5, autoreset_mode=AutoresetMode.SAME_STEP, **FIXED_TASK
+    )
     obs, _ = venv.reset(seed=0)
     first = obs.copy()
     for _ in range(5):
@@ -102,7 +107,8 @@ def test_make_vec_passes_env_kwargs_and_the_registered_time_limit():
     u = venv.unwrapped
     assert u.num_envs == 3 and u.max_episode_steps == 1000
     assert u.core.obstacles.n_obstacles == 4 and u.core.physics.nthread == 1
-    assert venv.observation_space.shape == (3, 29) and venv.action_space.shape == (3, 3)
+    # 25 base + 4 obstacle + 2 command + 2 pilot entries
+    assert venv.observation_space.shape == (3, 33) and venv.action_space.shape == (3, 3)
     with pytest.raises(TypeError, match="not_an_argument"):
         gym.make_vec("Exoped-v1", num_envs=2, not_an_argument=1)
     with pytest.raises(ValueError, match="pilot_height"):
@@ -188,7 +194,7 @@ def test_sb3_ppo_learns_through_the_batched_vec_env_saves_loads_and_predicts(tmp
     action, _ = loaded.predict(obs, deterministic=True)
     assert action.shape == (8, 3)
     obs, reward, done, infos = venv.step(action)
-    assert obs.shape == (8, 25) and len(infos) == 8
+    assert obs.shape == (8, 29) and len(infos) == 8  # 25 base + 2 command + 2 pilot
     ends = [i for i in infos if "terminal_observation" in i]
     assert all("TimeLimit.truncated" in i for i in ends)
 
@@ -253,8 +259,20 @@ def test_a_patient_is_drawn_from_the_seed():
     bmi = a.core.pilot_mass / a.core.pilot_height**2
     assert ((bmi >= 18.5) & (bmi <= 30.0)).all()
     assert ((a.core.pilot_height >= 1.55) & (a.core.pilot_height <= 1.95)).all()
-    with pytest.raises(ValueError, match="go together"):
-        ExopedVectorEnv(2, pilot_height_range=(1.6, 1.8))
+    # the defaults draw the same patients; a fixed pilot_height fixes one for every seed
+    default = ExopedVectorEnv(2)
+    default.reset(seed=3)
+    np.testing.assert_array_equal(default.core.pilot_height, a.core.pilot_height)
+    np.testing.assert_array_equal(default.core.pilot_mass, a.core.pilot_mass)
+    fixed = ExopedVectorEnv(2, pilot_height=1.6)
+    for seed in (3, 4):
+        fixed.reset(seed=seed)
+        np.testing.assert_array_equal(fixed.core.pilot_height, 1.6)
+        np.testing.assert_allclose(fixed.core.pilot_mass, 75.0 * (1.6 / 1.75) ** 2, rtol=1e-12)
+    with pytest.raises(ValueError, match="pilot_mass needs pilot_height"):
+        ExopedVectorEnv(2, pilot_mass=70.0)
+    with pytest.raises(ValueError, match="must keep the mass in"):
+        ExopedVectorEnv(2, pilot_height_range=(1.4, 1.5), pilot_bmi_range=(15.0, 18.0))
 
 
 def test_patient_models_differ_only_in_the_fields_set_model_copies():
@@ -301,8 +319,9 @@ def test_the_command_is_in_the_observation_and_the_tracking_reward_peaks_there()
     env = gym.make("Exoped-v1", **COMMAND)
     obs, _ = env.reset(seed=2)
     s = env.unwrapped.observation_structure
-    assert s["speed_command"].index == slice(25, 26) and obs.shape == (27,)
-    assert env.observation_space.shape == (27,)
+    assert s["speed_command"].index == slice(25, 26) and obs.shape == (29,)
+    assert env.observation_space.shape == (29,)  # the pilot's height and mass come last
+    assert s["pilot_height"].index == slice(27, 28) and s["pilot_mass"].index == slice(28, 29)
     for _ in range(30):
         obs, reward, _, _, info = env.step(np.zeros(3))
     assert obs[s["speed_command"].index][0] == pytest.approx(info["speed_command"])

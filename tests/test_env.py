@@ -19,12 +19,17 @@ from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, keyword_defaults
 from exoped_env.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
 from exoped_env.gait import GaitParams
 
+from conftest import FIXED_TASK
+
 IDS = ("Exoped-v1", "ExopedObstacles-v1")
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "env"
 
 
 def action_for(env: gym.Env, params: GaitParams) -> np.ndarray:
-    return np.clip(env.unwrapped.action_map.to_action(params), -1.0, 1.0).astype(np.float32)
+    """The action asking this episode's pilot for ``params`` (step length in metres)."""
+    u = env.unwrapped
+    action = u.action_map.to_action(params, u.step_length_scale)
+    return np.clip(action, -1.0, 1.0).astype(np.float32)
 
 
 def run_constant(env: gym.Env, params: GaitParams, ticks: int, seed: int = 0):
@@ -76,11 +81,17 @@ def test_spaces_and_gymnasium_attributes():
     env = gym.make("Exoped-v1")
     u = env.unwrapped
     assert env.action_space.shape == (3,)
-    assert env.observation_space.shape == (25,)
-    assert gym.make("ExopedObstacles-v1").observation_space.shape == (29,)
+    # 25 base entries, the speed command and walking speed, the pilot's height and mass
+    assert env.observation_space.shape == (29,)
+    assert gym.make("ExopedObstacles-v1").observation_space.shape == (33,)  # + 4 obstacle
+    assert gym.make("Exoped-v1", speed_command_range=None).observation_space.shape == (27,)
     structure = u.observation_structure
     assert structure["winding_temperature"].index == slice(21, 25)
-    assert max(f.index.stop for f in structure.values()) == 25
+    assert structure["speed_command"].index == slice(25, 26)
+    assert structure["walking_speed"].index == slice(26, 27)
+    assert structure["pilot_height"].index == slice(27, 28)
+    assert structure["pilot_mass"].index == slice(28, 29)
+    assert max(f.index.stop for f in structure.values()) == 29
     assert u.dt == pytest.approx(0.02)
     assert u.model.opt.timestep == pytest.approx(0.001)
     assert u.data.qpos.shape == (u.model.nq,)
@@ -89,11 +100,23 @@ def test_spaces_and_gymnasium_attributes():
 
 def test_action_map_and_inverse():
     u = gym.make("Exoped-v1").unwrapped
-    np.testing.assert_allclose(u.action_map.to_values([-1, -1, -1]), [0.0, 0.02, 0.5])
-    np.testing.assert_allclose(u.action_map.to_values([1, 1, 1]), [0.8, 0.2, 4.0])
+    np.testing.assert_allclose(u.action_map.to_values([-1, -1, -1]), [0.0, 0.02, 0.7])
+    np.testing.assert_allclose(u.action_map.to_values([1, 1, 1]), [0.9, 0.2, 4.0])
+    obstacles = gym.make("ExopedObstacles-v1").unwrapped.action_map
+    np.testing.assert_allclose(obstacles.to_values([-1, -1, -1]), [0.0, 0.02, 0.7])
+    np.testing.assert_allclose(obstacles.to_values([1, 1, 1]), [1.0, 0.2, 4.0])
     p = GaitParams(0.6, 0.1, 2.0)
     mapped = u.action_map.to_params(u.action_map.to_action(p)).params
     assert mapped == pytest.approx(p)
+    # a pilot's scale: the reference map's Ls times the scale is the step in metres
+    scale = 1.9 / 1.75
+    values = u.action_map.to_values(u.action_map.to_action(p, scale))
+    np.testing.assert_allclose(values * [scale, 1.0, 1.0], [0.6, 0.1, 2.0])
+    env = gym.make("Exoped-v1", pilot_height=1.9)
+    env.reset(seed=0)
+    assert env.unwrapped.step_length_scale == pytest.approx(scale)
+    _, _, _, _, info = env.step(action_for(env, p))
+    assert info["step_length"] == pytest.approx(0.6)
 
 
 def test_per_tick_float_maps_equal_the_checked_and_vectorised_ones():
@@ -121,7 +144,7 @@ def test_per_tick_float_maps_equal_the_checked_and_vectorised_ones():
 
 def test_experiment1_walks_as_planned():
     """The paper's experiment 1 through the simulated exoskeleton (issue acceptance)."""
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v1", **FIXED_TASK)  # the paper's pilot, from a still start
     u = env.unwrapped
     env.reset(seed=0)
     errors, torques = [], []
@@ -148,8 +171,16 @@ def test_constant_gait_walks_a_whole_episode():
 
 
 @pytest.mark.parametrize("env_id", IDS)
-def test_reward_terms_add_up(env_id):
-    env = gym.make(env_id)
+@pytest.mark.parametrize(
+    "kwargs, speed_term, other",
+    [
+        ({}, "reward_tracking", "reward_progress"),  # the default speed command is tracked
+        ({"speed_command_range": None}, "reward_progress", "reward_tracking"),  # no command
+    ],
+    ids=["command", "no_command"],
+)
+def test_reward_terms_add_up(env_id, kwargs, speed_term, other):
+    env = gym.make(env_id, **kwargs)
     env.reset(seed=1)
     rng = np.random.default_rng(1)
     names = set()
@@ -160,7 +191,8 @@ def test_reward_terms_add_up(env_id):
         assert reward == pytest.approx(sum(terms.values()), abs=1e-12)
         if terminated or truncated:
             env.reset()
-    assert {"reward_progress", "reward_smoothness", "reward_effort", "reward_fall"} <= names
+    assert {speed_term, "reward_smoothness", "reward_effort", "reward_fall"} <= names
+    assert other not in names
     if env_id == "ExopedObstacles-v1":
         assert "reward_trip" in names
 
@@ -173,6 +205,7 @@ def _obstacle_env():
     # swings the left foot over it in its third stride without landing on it.
     return gym.make(
         "ExopedObstacles-v1",
+        **FIXED_TASK,
         obstacle_height_range=(0.04, 0.04),
         obstacle_depth=0.03,
         first_obstacle_range=(OBSTACLE_X, OBSTACLE_X),
@@ -213,7 +246,8 @@ def test_nan_action_raises_and_out_of_range_action_is_clipped():
         env.step(np.array([0.0, np.inf, 0.0]))
     _, _, _, _, info = env.step(np.array([5.0, -3.0, 0.0]))
     assert info["action_clipped"]
-    assert info["step_length"] == pytest.approx(0.8)
+    # the top of the reference range, scaled to this episode's pilot
+    assert info["step_length"] == pytest.approx(0.9 * env.unwrapped.step_length_scale)
     assert info["clearance"] == pytest.approx(0.02)
     _, _, _, _, info = env.step(np.zeros(3))
     assert not info["action_clipped"]
@@ -255,8 +289,8 @@ def test_a_tick_of_physics_equals_a_python_loop_of_mj_step(env_id):
     for _ in range(40):  # walking, with contacts (and obstacles placed by mocap)
         env.step(np.array([0.5, 0.2, -0.4]))
     u = env.unwrapped
-    m = u.model
     physics = u.core.physics
+    m = physics.get_model(0)  # this episode's pilot (u.model is the 1.75 m base model)
     reference = physics.get_data(0)
     rng = np.random.default_rng(0)
     ctrl = physics.control_buffer()

@@ -255,7 +255,9 @@ def test_run_folder_of_another_env(run_dir, tmp_path):
 def test_a_bare_model_with_the_wrong_observations(run_dir, tmp_path):
     bare = tmp_path / "bare.zip"
     shutil.copy(run_dir / "final_model.zip", bare)
-    with pytest.raises(EvaluationError, match="expects observations of shape \\(25,\\)"):
+    # Exoped-v1's default observations (29) are not ExopedObstacles-v1's (33)
+    match = "expects observations of shape \\(29,\\), the env gives \\(33,\\)"
+    with pytest.raises(EvaluationError, match=match):
         evaluate([str(bare)], "ExopedObstacles-v1", 1, tmp_path / "o")
 
 

@@ -318,7 +318,7 @@ def test_checked_parameters_broadcast_and_plan_as_unchecked_ones():
 
 
 BAD_PARAMETERS = [
-    ((-0.1, 0.1, 1.0), r"step_length must be in \[0.0, 1.0\] m, got -0.1"),
+    ((-0.1, 0.1, 1.0), r"step_length must be in \[0.0, 1.2\] m, got -0.1"),
     ((0.6, [0.1, 0.4], 1.0), r"clearance must be in \[0.0, 0.3\] m, got 0.4 for env 1"),
     ((0.6, 0.1, [1.0, np.nan]), r"step_time must be in \[0.1, 10.0\] s, got nan for env 1"),
     ((0.6, 0.1, [1.0, 1.0, 1.0]), r"step_time must be a number or an array of shape \(2,\)"),

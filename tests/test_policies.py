@@ -302,7 +302,8 @@ def test_obstacle_aware_holds_its_parameters_through_a_stride():
 @pytest.mark.slow
 def test_obstacle_aware_beats_the_constant_gait_on_obstacles():
     seeds = (0, 1)
-    aware = [_run("ExopedObstacles-v1", "obstacle_aware", s)[0] for s in seeds]
+    # the planner over the constant gait: what it adds to that gait is the obstacle planning
+    aware = [_run("ExopedObstacles-v1", "obstacle_aware:over=constant", s)[0] for s in seeds]
     constant = [_run("ExopedObstacles-v1", "constant", s)[0] for s in seeds]
 
     def returns(runs):
@@ -348,7 +349,9 @@ def test_speed_baselines_walk_small_and_tall_pilots_at_slow_and_fast_commands(na
 def test_scaling_rule_stands_on_a_stop_command_and_reads_the_layout_from_the_env():
     env = gym.make("Exoped-v1", speed_command_range=(0.2, 0.2), stop_probability=1.0)
     policy = make_baseline("scaling", env)
-    assert policy._command is not None and policy._height is None  # fixed pilot: not observed
+    assert policy._command is not None and policy._height is not None  # both observed
+    silent = make_baseline("scaling", gym.make("Exoped-v1", speed_command_range=None))
+    assert silent._command is None and silent._height is not None  # no command: not observed
     obs, _ = env.reset(seed=0)
     action, _ = policy.predict(obs, episode_start=np.array([True]))
     values = env.unwrapped.action_map.to_values(action.astype(np.float64))
@@ -370,6 +373,7 @@ def test_gait_library_switches_at_stride_starts_by_band():
     obs[:, s["speed_command"].index.start] = [0.0, 0.2, 0.3]
     action, _ = policy.predict(obs, episode_start=np.ones(3, dtype=bool))
     values = env.unwrapped.action_map.to_values(action.astype(np.float64))
+    values[:, 0] *= np.array([1.6, 1.75, 1.9]) / 1.75  # each pilot's step length, m
     assert values[0, 0] == pytest.approx(0.0, abs=1e-6)  # a stop: feet together
     np.testing.assert_allclose(values[1], policy.gaits[1, 1], atol=1e-6)
     np.testing.assert_allclose(values[2], policy.gaits[2, 2], atol=1e-6)

@@ -54,12 +54,14 @@ def test_a_zero_residual_walks_exactly_like_the_baseline():
 
 def test_a_residual_moves_the_gait_parameters_by_scale_in_action_units():
     env = ResidualAction(gym.make("Exoped-v1"), "constant", 0.25)
-    env.reset(seed=0)
+    obs, _ = env.reset(seed=0)
     u = env.unwrapped
-    base, _ = env.base.predict(np.zeros(u.observation_space.shape))
+    base, _ = env.base.predict(obs)  # the baseline reads this episode's pilot from obs
     _, _, _, _, info = env.step(np.array([1.0, -1.0, 0.0], dtype=np.float32))
-    got = u.action_map.to_action(
-        np.array([info["step_length"], info["clearance"], info["step_time"]])
+    np.testing.assert_array_equal(info["base_action"], base)
+    got = u.action_map.to_action(  # this pilot's metres back to action units
+        np.array([info["step_length"], info["clearance"], info["step_time"]]),
+        u.step_length_scale,
     )
     np.testing.assert_allclose(got, np.clip(base + [0.25, -0.25, 0.0], -1, 1), atol=1e-6)
 

@@ -32,6 +32,10 @@ from hypothesis import strategies as st
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.actuators import JOINT_NAMES, torque_limits
 from exoped_env.gait import COORDINATES, BatchGaitGenerator, GaitGenerator, GaitParams
+from exoped_env.model import ModelIndex
+from policies import make_baseline
+
+from conftest import FIXED_TASK
 
 IDS = ("Exoped-v1", "ExopedObstacles-v1")
 NOISE = 0.02  # rad, rad/s: reset noise, so that the seed matters
@@ -404,9 +408,15 @@ def _abuse_fall(env):
 
 
 def _abuse_time_limit(env):
-    action = np.clip(env.unwrapped.action_map.to_action(GaitParams(0.6, 0.1, 1.2)), -1, 1)
-    for _ in range(env.spec.max_episode_steps):
-        _, _, terminated, truncated, _ = env.step(action)
+    # walk to the time limit: the constant gait (Ls 0.6 m, Hs 0.1 m, ts 1.2 s, scaled to the
+    # pilot) on level ground; on the obstacle course, where that gait trips and falls, the
+    # planner that sees the obstacles
+    obstacles = "obstacle_0_distance" in env.unwrapped.observation_structure
+    policy = make_baseline("obstacle_aware" if obstacles else "constant", env)
+    obs, _, _, _, _ = env.step(np.zeros(3))
+    for k in range(env.spec.max_episode_steps):
+        action, _ = policy.predict(obs, episode_start=np.array([k == 0]))
+        obs, _, terminated, truncated, _ = env.step(action)
         assert not terminated
         if truncated:
             return
@@ -448,7 +458,7 @@ def test_reset_after_anything_is_a_fresh_standing_start(env_id, abuse):
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_reset_is_a_standing_start(env_id):
-    env = gym.make(env_id)
+    env = gym.make(env_id, reset_noise_scale=0.0)  # a pilot and a command, no start noise
     u = env.unwrapped
     obs, _ = env.reset(seed=0)
     np.testing.assert_array_equal(u.data.qvel, 0.0)
@@ -466,19 +476,64 @@ def test_reset_is_a_standing_start(env_id):
     assert not terminated and "physics_error" not in info
 
 
+@pytest.mark.parametrize("env_id", IDS)
+def test_the_default_reset_noise_moves_the_joints_by_at_most_its_scale(env_id):
+    """The default start is the standing start of the same seed's pilot, with the actuated
+    joint angles and all joint velocities off by at most ``reset_noise_scale``."""
+    env = gym.make(env_id)
+    u = env.unwrapped
+    s = u.core.reset_noise_scale
+    assert s == 0.01
+    still = gym.make(env_id, reset_noise_scale=0.0)
+    for seed in range(5):
+        obs, _ = env.reset(seed=seed)
+        standing, _ = still.reset(seed=seed)
+        assert u.pilot_height == still.unwrapped.pilot_height  # drawn before the noise
+        assert u.pilot_mass == still.unwrapped.pilot_mass
+        qpos, standing_qpos = u.data.qpos, still.unwrapped.data.qpos
+        joints = u.index.joint_qpos
+        assert np.abs(qpos[joints] - standing_qpos[joints]).max() <= s
+        others = np.setdiff1d(np.arange(u.model.nq), joints)
+        np.testing.assert_array_equal(qpos[others], standing_qpos[others])
+        assert 0.0 < np.abs(u.data.qvel).max() <= s
+        assert u.data.time == 0.0 and u.gait.time == 0.0 and u.gait.stride == 0
+        structure = u.observation_structure
+        for name in ("joint_angles", "joint_velocities", "torso_pitch_rate", "pelvis_velocity"):
+            f = structure[name]
+            moved = np.abs(obs[f.index] - standing[f.index]) * np.asarray(f.scale)
+            assert (moved <= s + 1e-12).all(), (name, moved)
+        # the ankles move with the joints: by at most (thigh + 2 shank) s (first order)
+        index = ModelIndex.from_model(u.core.physics.get_model(0))
+        reach = (index.thigh_length + 2.0 * index.shank_length) * s * 1.01
+        f = structure["ankles"]
+        moved = np.abs(obs[f.index] - standing[f.index]) * np.asarray(f.scale)
+        assert (moved <= reach).all(), (moved, reach)
+        for name in ("torso_pitch", "pelvis_height", "swing_leg", "stride_phase"):
+            f = structure[name]
+            np.testing.assert_array_equal(obs[f.index], standing[f.index], err_msg=name)
+        for name in ("gait_parameters", "winding_temperature", "pilot_height", "pilot_mass"):
+            f = structure[name]
+            np.testing.assert_array_equal(obs[f.index], standing[f.index], err_msg=name)
+        _, _, terminated, _, info = env.step(np.zeros(3))
+        assert not terminated and "physics_error" not in info
+
+
 def _rss() -> int:
     return psutil.Process().memory_info().rss
 
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_ten_thousand_resets_neither_leak_nor_drift(env_id):
-    env = gym.make(env_id)
+    # Exoped-v1 on the fixed task (one pilot, no command, no noise) starts identically
+    # unseeded; the obstacle env keeps the default task (a new pilot model every reset, a
+    # command, start noise, a random course), so it is reseeded, the same seed every time.
+    fixed = env_id == "Exoped-v1"
+    env = gym.make(env_id, **(FIXED_TASK if fixed else {}))
     u = env.unwrapped
-    # Exoped-v1 without noise starts identically unseeded; the obstacle course is random,
-    # so that env is reseeded, the same seed every time.
-    seed = None if env_id == "Exoped-v1" else 7
+    seed = None if fixed else 7
     first_obs, first_info = env.reset(seed=0 if seed is None else seed)
     first_qpos = u.data.qpos.copy()
+    first_qvel = u.data.qvel.copy()
     first_mocap = u.data.mocap_pos.copy()
     for _ in range(1000):  # warm-up: caches and allocator pools settle
         env.reset(seed=seed)
@@ -490,7 +545,9 @@ def test_ten_thousand_resets_neither_leak_nor_drift(env_id):
             raise AssertionError(f"reset {i} drifted: obs {obs - first_obs}")
         assert info == first_info
     np.testing.assert_array_equal(u.data.mocap_pos, first_mocap)
-    np.testing.assert_array_equal(u.data.qvel, 0.0)
+    np.testing.assert_array_equal(u.data.qvel, first_qvel)
+    if fixed:
+        np.testing.assert_array_equal(u.data.qvel, 0.0)  # a still start
     gc.collect()
     growth = (_rss() - rss_start) / 2**20
     assert growth < 4.0, f"RSS grew by {growth:.1f} MB over 10,000 resets"
