@@ -1,18 +1,19 @@
-# The main job: train the default PPO config on a short budget, then evaluate the run
-# against the baselines and write the report with plots.
+# The main job: train PPO on the default task (Exoped-v1: a patient and a speed command per
+# episode) on a short budget in the batched env, evaluate it against the baselines on
+# held-out episodes and write the report (table, interquartile means, curves, plots, videos).
 #   python scripts/main_job.py --config configs/main.yaml
 train:
-  config: ppo_exoped_residual.yaml   # relative to this file: residual PPO on the best constant gait
+  config: ppo_exoped.yaml            # relative to this file
   overrides:
-    total_timesteps: 200000          # about 7-8 min on 2 cores
-    train.checkpoint_freq: 20000
-    train.eval_freq: 20000
+    total_timesteps: 200000          # about 2-3 min on 2 cores
+    train.checkpoint_freq: 50000
+    train.eval_freq: 40000
+    train.eval_episodes: 5
 evaluate:
   env: null                          # the training env
-  # constant: the NOTES.md gait; the last one: the best constant gait of scripts/grid_search.py
-  policies: [experiment1, experiment2, constant, "constant:step_length=0.8,clearance=0.1,step_time=1.2"]
-  episodes: 5
-  seed: 0
+  policies: [gait_library, scaling, constant, experiment1, experiment2]
+  episodes: 20
+  seed: 2000000                      # the learning study's test seeds: unseen in training
   which: best
   video: true
 out: results/main

@@ -44,8 +44,8 @@ from exoped_env.rewards import RewardWeights
 PILOT_HEIGHT_RANGE = (1.55, 1.95)
 #: kg/m^2, their body mass index: WHO's normal weight and overweight classes
 PILOT_BMI_RANGE = (18.5, 30.0)
-#: m/s, the commanded walking speeds: the gait library walks every height band at 0.3 m/s
-#: within 1.2x the drives' continuous rating (docs/gait_library.md)
+#: m/s, the commanded walking speeds: the gait library walks every height band at 0.29-0.31 m/s
+#: within 1.2x the drives' continuous rating (``docs/gait_library.md``)
 SPEED_COMMAND_RANGE = (0.1, 0.3)
 #: m, ExopedObstacles-v1's default range of Ls (reference pilot): a foot lands up to 0.5 m
 #: ahead of the other, room for the stance toe, an obstacle and the landing heel.
@@ -357,12 +357,26 @@ class ExopedEnv(gym.Env):
                 batch.bind(name)[0] = value
 
     @property
+    def patient_model(self) -> mujoco.MjModel:
+        """This episode's MjModel: the patient's body in the exoskeleton (``model`` is the
+        reference pilot's, whose structure and indices every patient's model shares)."""
+        if self.core.pilot_height_range is None:
+            return self.model
+        key = (float(self.core.pilot_height[0]), float(self.core.pilot_mass[0]))
+        cached = getattr(self, "_patient_model", None)
+        if cached is None or cached[0] != key:
+            self._patient_model = (key, self.core.physics.get_model(0))
+        return self._patient_model[1]
+
+    @property
     def gait(self) -> GaitGenerator:
         """The gait generator of this env (a face over the tick's batch of one)."""
         face = getattr(self, "_gait_face", None)
         if face is None or face._batch is not self.core.gait:
-            self._gait_face = GaitGenerator.over(self.core.gait)
-        return self._gait_face
+            face = self._gait_face = GaitGenerator.over(self.core.gait)
+        else:
+            face._set_face()  # this episode's patient's leg lengths
+        return face
 
     @property
     def step_length_scale(self) -> float:
@@ -427,11 +441,10 @@ class ExopedEnv(gym.Env):
             gym.logger.warn("render() called without a render_mode; pass render_mode to make().")
             return None
         data = self.data
-        model = self.core.physics.get_model(0) if self.core.pilot_height_range else self.model
+        model = self.patient_model
         if self._renderer is not None and self._renderer.model is not model:
-            if self.core.pilot_height_range:  # another pilot this episode
-                self._renderer.close()
-                self._renderer = None
+            self._renderer.close()  # another patient this episode
+            self._renderer = None
         if self._renderer is None:
             from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
 
@@ -452,6 +465,7 @@ class ExopedEnv(gym.Env):
         state["_renderer"] = None  # recreated lazily in the process that renders
         state["_data"] = None  # pulled again from the simulation on first use
         state.pop("_synced", None)
+        state.pop("_patient_model", None)  # taken from the simulation again
         return state
 
 

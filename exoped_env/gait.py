@@ -7,7 +7,7 @@ therefore change at any instant; position, velocity and acceleration stay contin
 the parameters and the stride's end are unchanged the plan is kept: with its targets held the
 closed loop follows the plan's polynomials (Bellman), so they are evaluated as planned.
 
-Conventions (paper, Section II, and ``NOTES.md``): sagittal plane, x forward, y up, origin at
+Conventions (the paper, Section II; ``docs/paper.md``): sagittal plane, x forward, y up, origin at
 the initial right ankle. The generator starts standing with the feet together; the right leg
 swings first. The swing foot lands ``0.5 * step_length`` ahead of the stance foot and the hip
 ends ``0.25 * step_length`` ahead of it, so a stride from feet together is a half step and

@@ -2,7 +2,7 @@
 
 Plain numpy, no simulator: a robot controller can import this module as it is.
 
-Conventions (the paper's, see ``shared/paper/NOTES.md``): sagittal plane, x forward,
+Conventions (the paper's; ``docs/paper.md``): sagittal plane, x forward,
 y up. ``(x, y)`` is the ankle relative to the hip, eq. (2): ``X = X_ankle - X_hip``,
 ``Y = Y_ankle - Y_hip``. Angles are in radians and 0 with the leg straight down; a
 positive hip angle moves the foot forward; knee flexion is negative (``knee <= 0``).
@@ -127,7 +127,7 @@ def inverse(
 ) -> LegAngles:
     """Joint angles that put the ankle at ``(x, y)`` relative to the hip, eq. (3).
 
-    Implements eq. (3) with the hip sign corrected (NOTES.md):
+    Implements eq. (3) with the hip sign corrected (``docs/paper.md``):
     ``knee = -acos(A) - acos(B)`` and ``hip = atan(-X/Y) + acos(A)``, with
     ``A = (r^2 + l_T^2 - l_S^2) / (2 l_T r)``, ``B = (r^2 + l_S^2 - l_T^2) / (2 l_S r)``
     and ``r = sqrt(X^2 + Y^2)``. ``atan(-X/Y)`` is evaluated as ``atan2(X, -Y)`` (equal

@@ -71,7 +71,7 @@ Passive ankles: a spring-damper per ankle (default 800 N m/rad, 10 N m s/rad). W
 support the straight-legged body stands on them only if 2 k_ankle exceeds its gravity moment about
 the ankles, m g h_COM ~ 820 N m/rad (95 kg, COM 0.88 m above the ankles): the default 800 has a
 2x margin. With the torso support the ankle spring also carries part of the gravity moment about
-the stance ankle that the stance hip would otherwise carry (NOTES' prototype, with box feet, fell
+the stance ankle that the stance hip would otherwise carry (a prototype with box feet fell
 at 200 N m/rad); with the soles described above, experiment 1 walks at 100-1500 N m/rad.
 
 Contacts: only sole-floor and sole/toes/shank-obstacle pairs exist (contype/conaffinity);

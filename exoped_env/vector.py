@@ -183,27 +183,26 @@ class ExopedVectorEnv(VectorEnv):
 
         frames = []
         physics = self.core.physics
+        core = self.core
         for i in self.render_envs:
+            patient = (float(core.pilot_height[i]), float(core.pilot_mass[i]))
+            if i in self._renderers and self._renderers[i][2] != patient:
+                self._renderers.pop(i)[0].close()  # another patient in env i
             if i not in self._renderers:
+                model = physics.get_model(i)  # env i's patient
                 data = physics.get_data(i)
-                self._renderers[i] = (
-                    MujocoRenderer(
-                        self.core.model,
-                        data,
-                        width=self._size[0],
-                        height=self._size[1],
-                        camera_name="track",
-                    ),
-                    data,
+                renderer = MujocoRenderer(
+                    model, data, width=self._size[0], height=self._size[1], camera_name="track"
                 )
-            renderer, data = self._renderers[i]
+                self._renderers[i] = (renderer, data, patient)
+            renderer, data, _ = self._renderers[i]
             physics.get_data(i, data)
-            mujoco.mj_forward(self.core.model, data)
+            mujoco.mj_forward(renderer.model, data)
             frames.append(renderer.render("rgb_array"))
         return tuple(frames)
 
     def close_extras(self, **kwargs: Any) -> None:
-        for renderer, _ in self._renderers.values():
+        for renderer, *_ in self._renderers.values():
             renderer.close()
         self._renderers = {}
 

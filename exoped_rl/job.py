@@ -15,11 +15,15 @@ A job file (``configs/main.yaml``)::
     out: results/main                  # runs/ and report/ go here
 
 ``run_job`` trains into ``<out>/runs/<run>/`` and writes the evaluation (table, JSON, CSV,
-plots, videos, ``report.md``) into ``<out>/report/``.
+plots, videos, ``report.md``) into ``<out>/report/``; the report ends with the interquartile
+means of the returns with 95 % bootstrap intervals and the probability that the trained
+run does better than each baseline (``rliable``, episodes as tasks, one run), and the run's
+learning curve (``curve.png``).
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -101,4 +105,26 @@ def run_job(
         video=ev.video,
         video_every=ev.video_every,
     )
-    return JobResult(result.run_dir, folder / "report", evaluation.table)
+    report = folder / "report"
+    _append_statistics(report, evaluation.results, result.run_dir, config.env.id)
+    return JobResult(result.run_dir, report, evaluation.table)
+
+
+def _append_statistics(report: Path, results: dict[str, Any], run_dir: Path, env_id: str) -> None:
+    """The rliable table and the learning curve, at the end of ``report.md``."""
+    from exoped_rl.study import episodes_of_evaluation, plot_curves, results_table, statistics
+
+    episodes = episodes_of_evaluation(results)
+    learner = results["policies"][0]["label"]
+    stats = statistics(episodes, learner=learner)
+    curve = plot_curves(env_id, [run_dir], report / "curve.png")
+    text = (
+        "\n## Interquartile means (rliable)\n\n"
+        f"{results_table(env_id, stats, learner=learner)}\n\n"
+        "One training run: the intervals resample the episodes, not training seeds; the "
+        "learning study (docs/learning_results.md) has five seeds.\n\n"
+        f"![learning curve]({curve.name})\n"
+    )
+    with (report / "report.md").open("a") as f:
+        f.write(text)
+    (report / "statistics.json").write_text(json.dumps(stats, indent=1) + "\n")

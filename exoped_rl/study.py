@@ -149,10 +149,23 @@ def statistics(
     return out
 
 
-def results_table(env_id: str, stats: Mapping[str, Mapping[str, Any]]) -> str:
+def episodes_of_evaluation(results: Mapping[str, Any]) -> dict[str, list[list[EpisodeResult]]]:
+    """``evaluation.evaluate``'s results as ``{label: [episodes]}`` (one run per policy)."""
+    return {
+        p["label"]: [
+            [
+                EpisodeResult(e["seed"], e["metrics"], e["terminated"], e["physics_error"])
+                for e in p["episodes"]
+            ]
+        ]
+        for p in results["policies"]
+    }
+
+
+def results_table(env_id: str, stats: Mapping[str, Mapping[str, Any]], learner: str = "PPO") -> str:
     """Markdown table of one task's statistics."""
     header = (
-        "| policy | IQM return [95 % CI] | P(PPO > policy) [95 % CI] | speed error m/s | "
+        f"| policy | IQM return [95 % CI] | P({learner} > policy) [95 % CI] | speed error m/s | "
         "falls | trips/m | hip RMS/rated | knee RMS/rated | at limit | winding max C |"
     )
     lines = [header, "|" + "---|" * 10]
@@ -176,7 +189,12 @@ def read_curve(run_dir: Path) -> np.ndarray:
     path = run_dir / "eval" / "curve.csv"
     if not path.is_file():
         return np.zeros((0, 4))
-    return np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    curve = np.loadtxt(path, delimiter=",", skiprows=1, ndmin=2)
+    history = run_dir / "eval" / "evaluations.npz"
+    if history.is_file() and curve.size:  # only evaluations that completed (SB3's record)
+        with np.load(history) as data:
+            curve = curve[np.isin(curve[:, 0], data["timesteps"])]
+    return curve
 
 
 def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path) -> Path:

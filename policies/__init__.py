@@ -4,8 +4,8 @@ Registry: a name -> a factory ``(context: GaitContext, **params) -> BaselinePoli
 
 - ``experiment1``, ``experiment2``: the schedules of the paper's two experiments
   (``exoped_env.experiments``; experiment 2's values are our documented choice).
-- ``constant``: one gait throughout, by default Ls 0.6 m, Hs 0.1 m, ts 1.2 s (NOTES.md);
-  ``step_length``, ``clearance``, ``step_time`` may be given.
+- ``constant``: one gait throughout, by default Ls 0.6 m, Hs 0.1 m, ts 1.2 s (a prototype's
+  gait, ``docs/paper.md``); ``step_length``, ``clearance``, ``step_time`` may be given.
 - ``obstacle_aware``: the gait of another baseline (``over=gait_library`` by default,
   ``scaling`` or ``constant``) with the clearance raised and the landing of each stride
   moved around the obstacles it sees (``ExopedObstacles-v1`` only).

@@ -44,7 +44,7 @@ OBSTACLE_HEIGHT_SCALE = _OBSTACLE["obstacle_0_height"].scale[0]  # m
 SENSOR_RANGE = 3.0  # m: the distance reported when no obstacle is seen
 PILOT_HEIGHT_LIMITS = (1.4, 2.1)  # m: the heights the env accepts
 
-#: The constant gait NOTES.md measured walking in a prototype (about 0.18 m/s).
+#: The constant gait a prototype walked with (about 0.18 m/s; ``docs/paper.md``).
 DEFAULT_CONSTANT_GAIT = GaitParams(step_length=0.6, clearance=0.1, step_time=1.2)
 
 
@@ -414,7 +414,8 @@ class ObstacleAwareGait(_StrideHeld):
     def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
         scales = self.step_length_scales(observations[rows])
         if self._inner is None:
-            nominal = np.tile(self.nominal, (rows.size, 1))
+            n = self.nominal
+            nominal = np.tile([n.step_length, n.clearance, n.step_time], (rows.size, 1))
         else:
             nominal = self._inner._choose(observations, rows)
         return np.array(

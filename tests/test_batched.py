@@ -8,12 +8,11 @@ import pickle
 import gymnasium as gym
 import numpy as np
 import pytest
+from conftest import FIXED_TASK
 from gymnasium.vector import AutoresetMode
 
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.vector import ExopedVectorEnv
-
-from conftest import FIXED_TASK
 
 IDS = ("Exoped-v1", "ExopedObstacles-v1")
 # falls come early with a high fall line, truncations with short episodes: both autoreset

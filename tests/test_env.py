@@ -10,6 +10,7 @@ import mujoco
 import numpy as np
 import pytest
 import yaml
+from conftest import FIXED_TASK
 from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
@@ -18,8 +19,6 @@ from exoped_env.actions import ActionMap
 from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, keyword_defaults
 from exoped_env.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
 from exoped_env.gait import GaitParams
-
-from conftest import FIXED_TASK
 
 IDS = ("Exoped-v1", "ExopedObstacles-v1")
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "env"

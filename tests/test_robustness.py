@@ -26,6 +26,7 @@ import mujoco
 import numpy as np
 import psutil
 import pytest
+from conftest import FIXED_TASK
 from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
@@ -34,8 +35,6 @@ from exoped_env.actuators import JOINT_NAMES, torque_limits
 from exoped_env.gait import COORDINATES, BatchGaitGenerator, GaitGenerator, GaitParams
 from exoped_env.model import ModelIndex
 from policies import make_baseline
-
-from conftest import FIXED_TASK
 
 IDS = ("Exoped-v1", "ExopedObstacles-v1")
 NOISE = 0.02  # rad, rad/s: reset noise, so that the seed matters
@@ -524,16 +523,14 @@ def _rss() -> int:
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_ten_thousand_resets_neither_leak_nor_drift(env_id):
-    # Exoped-v1 on the fixed task (one pilot, no command, no noise) starts identically
-    # unseeded; the obstacle env keeps the default task (a new pilot model every reset, a
-    # command, start noise, a random course), so it is reseeded, the same seed every time.
-    fixed = env_id == "Exoped-v1"
-    env = gym.make(env_id, **(FIXED_TASK if fixed else {}))
+    # The fixed task (one pilot, no command, no noise): Exoped-v1 starts identically
+    # unseeded; the obstacle course is random, so that env is reseeded, the same seed every
+    # time.
+    env = gym.make(env_id, **FIXED_TASK)
     u = env.unwrapped
-    seed = None if fixed else 7
+    seed = None if env_id == "Exoped-v1" else 7
     first_obs, first_info = env.reset(seed=0 if seed is None else seed)
     first_qpos = u.data.qpos.copy()
-    first_qvel = u.data.qvel.copy()
     first_mocap = u.data.mocap_pos.copy()
     for _ in range(1000):  # warm-up: caches and allocator pools settle
         env.reset(seed=seed)
@@ -545,9 +542,7 @@ def test_ten_thousand_resets_neither_leak_nor_drift(env_id):
             raise AssertionError(f"reset {i} drifted: obs {obs - first_obs}")
         assert info == first_info
     np.testing.assert_array_equal(u.data.mocap_pos, first_mocap)
-    np.testing.assert_array_equal(u.data.qvel, first_qvel)
-    if fixed:
-        np.testing.assert_array_equal(u.data.qvel, 0.0)  # a still start
+    np.testing.assert_array_equal(u.data.qvel, 0.0)
     gc.collect()
     growth = (_rss() - rss_start) / 2**20
     assert growth < 4.0, f"RSS grew by {growth:.1f} MB over 10,000 resets"

@@ -1,0 +1,130 @@
+"""Evaluate run folders, model files and baselines on the same seeded episodes.
+
+    python evaluate.py POLICY [POLICY ...] --env Exoped-v1 --episodes 10 --out results/eval
+    python evaluate.py runs/Exoped-v1_ppo_s0_20250101-120000 experiment1 experiment2 constant \\
+        --env Exoped-v1 --episodes 5 --out results/compare --video
+
+A POLICY is a run folder of train.py (its best model; --which final for the final one), a
+model file (.zip; VecNormalize statistics from <stem>_vecnormalize.pkl beside it), a shipped
+policy pretrained:<env id> (e.g. pretrained:Exoped-v1) or a baseline: experiment1,
+experiment2, constant[:step_length=..,clearance=..,step_time=..], gait_library, scaling,
+obstacle_aware[:over=gait_library|scaling|constant,...]. Episode i of every policy starts
+from reset(seed=SEED + i); the episodes run side by side in one batched vector env.
+
+Prints the table (return, distance, speed, speed error, falls, trips, jerk, energy, the
+hardware audit, length) and writes
+results.json, summary.csv, episodes.csv, table.txt, report.md and plots/ (gait parameters,
+x and y of the joints, per joint reference/measured angle, control signal and current, as
+the paper's Figs. 14-21) into --out; --video adds videos/<policy>.mp4 of episode 0 (set
+MUJOCO_GL=egl on a headless machine).
+
+Env kwargs: --env-kwargs FILE (flat YAML mapping) and --set-env KEY=VALUE; without them the
+runs' own training kwargs (which must agree), else the env's defaults.
+
+Exit codes: 0 done, 1 bad input (missing or corrupt model, run of another env, bad kwargs),
+2 bad command line.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(
+        description=__doc__.split("\n\n")[0],
+        formatter_class=argparse.RawDescriptionHelpFormatter,
+        epilog="\n\n".join(__doc__.split("\n\n")[2:]),
+    )
+    parser.add_argument("policies", nargs="+", metavar="POLICY", help="run, model or baseline")
+    parser.add_argument("--env", required=True, help="env id, e.g. Exoped-v1")
+    parser.add_argument("--episodes", type=int, default=5, help="episodes per policy")
+    parser.add_argument("--seed", type=int, default=0, help="seed of episode 0")
+    parser.add_argument("--out", type=Path, required=True, help="output folder")
+    parser.add_argument(
+        "--which", choices=("best", "final"), default="best", help="model of a run folder"
+    )
+    parser.add_argument("--stochastic", action="store_true", help="sample the models' actions")
+    parser.add_argument(
+        "--max-episode-steps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="shorter episodes than the registered 1000 ticks",
+    )
+    parser.add_argument(
+        "--env-kwargs",
+        type=Path,
+        default=None,
+        metavar="FILE",
+        help="YAML mapping of env constructor kwargs",
+    )
+    parser.add_argument(
+        "--set-env",
+        action="append",
+        default=[],
+        metavar="KEY=VALUE",
+        help="one env kwarg (repeatable; after --env-kwargs)",
+    )
+    parser.add_argument("--video", action="store_true", help="MP4 of episode 0 per policy")
+    parser.add_argument(
+        "--video-every",
+        type=int,
+        default=2,
+        metavar="K",
+        help="render every K-th tick (default 2: 25 frames/s)",
+    )
+    parser.add_argument("--no-plots", action="store_true", help="skip the figures")
+    args = parser.parse_args(argv)
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
+    if args.max_episode_steps is not None and args.max_episode_steps < 1:
+        parser.error(f"--max-episode-steps must be >= 1, got {args.max_episode_steps}")
+    if args.video_every < 1:
+        parser.error(f"--video-every must be >= 1, got {args.video_every}")
+
+    from exoped_rl.config import ConfigError, load_yaml, parse_override
+
+    try:
+        kwargs = None
+        if args.env_kwargs is not None:
+            kwargs = load_yaml(args.env_kwargs) or {}
+            if not isinstance(kwargs, dict):
+                raise ConfigError(f"{args.env_kwargs} must hold a mapping of env kwargs")
+        for item in args.set_env:
+            key, value = parse_override(item)
+            kwargs = {} if kwargs is None else kwargs
+            kwargs[key] = value
+    except ConfigError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+
+    from exoped_rl.evaluation import EvaluationError, evaluate
+
+    try:
+        result = evaluate(
+            args.policies,
+            args.env,
+            args.episodes,
+            args.out,
+            seed=args.seed,
+            env_kwargs=kwargs,
+            which=args.which,
+            deterministic=not args.stochastic,
+            max_episode_steps=args.max_episode_steps,
+            video=args.video,
+            video_every=args.video_every,
+            plots=not args.no_plots,
+        )
+    except (ConfigError, EvaluationError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    print(result.table)
+    print(f"results in {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,65 @@
+"""Ship the learning study's pretrained policy of each task into ``policies/pretrained/``.
+
+    python scripts/package_pretrained.py --runs results/study/runs [--study results/study/report]
+
+Per env id, the run whose best validation return (``best.json``) is the highest (the rule of
+``docs/learning_protocol.md``); its selected model, normalisation statistics and config go to
+``policies/pretrained/<env id>/`` with ``provenance.json`` (run, seed, step, validation
+return, the code's commit and package versions, and the run's test numbers when the study's
+``study.json`` is given). ``evaluate.py pretrained:<env id> ...`` then loads it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+from exoped_rl.study import find_runs  # noqa: E402
+
+OUT = ROOT / "policies" / "pretrained"
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--runs", type=Path, required=True)
+    parser.add_argument("--study", type=Path, default=None, help="the study's report folder")
+    args = parser.parse_args()
+    study = None
+    if args.study is not None:
+        study = json.loads((args.study / "study.json").read_text())
+    for env_id, run_dirs in find_runs(args.runs).items():
+        scored = [(json.loads((d / "best.json").read_text()), d) for d in run_dirs]
+        best, run_dir = max(scored, key=lambda item: item[0]["mean_reward"])
+        folder = OUT / env_id
+        folder.mkdir(parents=True, exist_ok=True)
+        shutil.copy(run_dir / "best_model.zip", folder / "model.zip")
+        shutil.copy(run_dir / "best_model_vecnormalize.pkl", folder / "model_vecnormalize.pkl")
+        shutil.copy(run_dir / "config.yaml", folder / "config.yaml")
+        provenance = {
+            "env_id": env_id,
+            "run": run_dir.name,
+            "selection": "the run of highest best validation return of the study's five",
+            "validation_return": best["mean_reward"],
+            "step": best["step"],
+            "versions": json.loads((run_dir / "versions.json").read_text()),
+            "all_runs": {d.name: s["mean_reward"] for s, d in scored},
+        }
+        if study is not None:
+            task = study["tasks"][env_id]
+            index = [Path(r).name for r in task["runs"]].index(run_dir.name)
+            returns = [e["metrics"]["return"] for e in task["episodes"]["PPO"][index]]
+            provenance["test_mean_return"] = sum(returns) / len(returns)
+            provenance["test_seeds"] = study["test_seeds"]
+        (folder / "provenance.json").write_text(json.dumps(provenance, indent=1) + "\n")
+        print(f"{env_id}: {run_dir.name} (validation {best['mean_reward']:.1f}) -> {folder}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,81 @@
+"""The learning study's statistics and the shipped pretrained policies."""
+
+from __future__ import annotations
+
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from scipy import stats as scipy_stats
+
+import exoped_env  # noqa: F401
+from exoped_rl.episodes import METRICS, EpisodeResult
+from exoped_rl.evaluation import EvaluationError, resolve_policy
+from exoped_rl.study import read_curve, statistics
+
+
+def _episodes(returns: np.ndarray) -> list[list[EpisodeResult]]:
+    """(runs, episodes) returns as EpisodeResults with the other metrics 0."""
+    out = []
+    for run in np.atleast_2d(returns):
+        episodes = []
+        for i, value in enumerate(run):
+            metrics = {name: 0.0 for name in METRICS}
+            metrics.update({"return": float(value), "distance": 1.0, "trips": float(i % 2)})
+            episodes.append(EpisodeResult(i, metrics, False, ""))
+        out.append(episodes)
+    return out
+
+
+def test_iqm_intervals_and_probability_of_improvement():
+    rng = np.random.default_rng(0)
+    learner = rng.normal(10.0, 1.0, (5, 40))
+    baseline = rng.normal(8.0, 1.0, (1, 40))
+    same = baseline.copy()
+    result = statistics(
+        {"PPO": _episodes(learner), "base": _episodes(baseline), "twin": _episodes(same)}
+    )
+    # the IQM is the 25 %-trimmed mean of all scores
+    assert result["PPO"]["iqm_return"] == pytest.approx(
+        scipy_stats.trim_mean(learner.ravel(), 0.25)
+    )
+    for label in ("PPO", "base"):
+        low, high = result[label]["iqm_ci"]
+        assert low <= result[label]["iqm_return"] <= high
+        assert high - low > 0  # episodes are resampled: the interval has a width
+    assert result["base"]["p_improvement"] > 0.8
+    assert result["base"]["p_improvement"] == result["twin"]["p_improvement"]
+    assert result["base"]["trips_per_m"] == pytest.approx(0.5)  # 20 trips over 40 m
+    equal = statistics({"PPO": _episodes(baseline), "base": _episodes(baseline)})
+    assert equal["base"]["p_improvement"] == pytest.approx(0.5)
+
+
+def test_learning_curve_keeps_only_completed_evaluations(tmp_path):
+    (tmp_path / "eval").mkdir()
+    (tmp_path / "eval" / "curve.csv").write_text(
+        "step,wall_clock_s,mean_return,std_return\n100,1.0,5,1\n200,2.0,6,1\n300,3.0,6,1\n"
+    )
+    np.savez(tmp_path / "eval" / "evaluations.npz", timesteps=np.array([100, 200]))
+    curve = read_curve(tmp_path)
+    np.testing.assert_array_equal(curve[:, 0], [100, 200])
+
+
+@pytest.mark.parametrize("env_id", ["Exoped-v1", "ExopedObstacles-v1"])
+def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(env_id):
+    env = gym.make(env_id)
+    loaded = resolve_policy(f"pretrained:{env_id}", env, env_id)
+    assert loaded.label == f"pretrained:{env_id}" and loaded.kind == "model"
+    provenance = json.loads((exoped_env_pretrained() / env_id / "provenance.json").read_text())
+    assert provenance["env_id"] == env_id and provenance["versions"]
+    obs, _ = env.reset(seed=2_000_000)
+    action, _ = loaded.policy.predict(obs, deterministic=True)
+    assert env.action_space.contains(np.asarray(action, dtype=np.float32))
+    with pytest.raises(EvaluationError, match="pretrained:Exoped-v1"):
+        resolve_policy("pretrained:Nope-v0", env, env_id)
+
+
+def exoped_env_pretrained():
+    from exoped_rl.evaluation import PRETRAINED
+
+    return PRETRAINED
