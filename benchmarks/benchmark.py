@@ -65,7 +65,7 @@ import numpy as np
 import psutil
 
 import exoped_env  # noqa: F401  (registers the ids)
-from exoped_env.gait import GaitGenerator, GaitParams
+from exoped_env.core.gait import GaitGenerator, GaitParams
 
 EXOPED_ID = "Exoped-v1"
 WALKER_ID = "Walker2d-v5"

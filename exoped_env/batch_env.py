@@ -20,23 +20,23 @@ from typing import Any, NamedTuple
 import mujoco
 import numpy as np
 
-from exoped_env import rewards
-from exoped_env.actions import ActionMap, step_length_scale
-from exoped_env.actuators import (
+from exoped_env.core import rewards
+from exoped_env.core.actions import ActionMap, step_length_scale
+from exoped_env.core.actuators import (
     DriveParams,
     HousingNode,
     derated_torque_limit,
     winding_resistance,
 )
-from exoped_env.gait import RIGHT, BatchGaitGenerator
+from exoped_env.core.body import PilotParams
+from exoped_env.core.gait import RIGHT, BatchGaitGenerator
+from exoped_env.core.rewards import RewardWeights, reward_terms
 from exoped_env.model import (
     ModelIndex,
-    PilotParams,
     build_spec,
     standing_qpos,
 )
 from exoped_env.physics import BatchPhysics
-from exoped_env.rewards import RewardWeights, reward_terms
 
 CONTROL_DT = 0.02  # s, default control tick (50 Hz)
 OBS_LIMIT = 10.0  # normalised observations are clipped to [-OBS_LIMIT, OBS_LIMIT]

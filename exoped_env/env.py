@@ -15,12 +15,6 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from exoped_env.actions import (
-    DEFAULT_CLEARANCE_RANGE,
-    DEFAULT_STEP_LENGTH_RANGE,
-    DEFAULT_STEP_TIME_RANGE,
-)
-from exoped_env.actuators import AMBIENT_TEMPERATURE, DEFAULT_KD, DEFAULT_KI, DEFAULT_KP, PHYSICS_DT
 from exoped_env.batch_env import (
     CONTROL_DT,
     OBS_LIMIT,
@@ -30,7 +24,20 @@ from exoped_env.batch_env import (
     _check_number,
     _check_range,
 )
-from exoped_env.gait import DEFAULT_MIN_REMAINING, GaitGenerator
+from exoped_env.core.actions import (
+    DEFAULT_CLEARANCE_RANGE,
+    DEFAULT_STEP_LENGTH_RANGE,
+    DEFAULT_STEP_TIME_RANGE,
+)
+from exoped_env.core.actuators import (
+    AMBIENT_TEMPERATURE,
+    DEFAULT_KD,
+    DEFAULT_KI,
+    DEFAULT_KP,
+    PHYSICS_DT,
+)
+from exoped_env.core.gait import DEFAULT_MIN_REMAINING, GaitGenerator
+from exoped_env.core.rewards import RewardWeights
 from exoped_env.model import (
     ANKLE_DAMPING,
     ANKLE_STIFFNESS,
@@ -38,7 +45,6 @@ from exoped_env.model import (
     SUPPORT_DAMPING,
     SUPPORT_STIFFNESS,
 )
-from exoped_env.rewards import RewardWeights
 
 #: m, the patients' heights drawn per episode (1.55 m: 5th percentile women, 1.95 m: 99th men)
 PILOT_HEIGHT_RANGE = (1.55, 1.95)
@@ -73,7 +79,7 @@ class ExopedEnv(gym.Env):
     on position and velocity, its 36 V voltage clamp (the speed-torque line), its current
     limit and the winding's heating, all inside ``mj_step``; the housing's slower thermal
     node and the driver's derating of the current limit as the winding heats run once per
-    tick (``exoped_env.actuators``). Parameters may change every tick: the planner keeps the
+    tick (``exoped_env.core.actuators``). Parameters may change every tick: the planner keeps the
     motion C2. The MuJoCo model is a sagittal-plane pilot (Winter's anthropometry) wearing
     the exoskeleton, with passive spring-damper ankles and foot-ground
     contact; parallel bars hold the torso upright and the pilot's arms on them push the pelvis

@@ -1,30 +1,12 @@
 """Sagittal-plane MuJoCo model of a paraplegic pilot wearing Exoped, built with mujoco.MjSpec.
 
-Every length and mass comes from ``PilotParams`` (Winter's anthropometric fractions of body height
-H and body mass M), ``ExoParams`` (the exoskeleton's own parts, assumptions) and
-``actuators.DriveParams`` (motor + gearhead). ``leg_lengths(pilot)`` is the one source of the
-thigh and shank lengths that the model and the planner / inverse kinematics share.
-
-Anthropometry (D. A. Winter, *Biomechanics and Motor Control of Human Movement*, 4th ed., Wiley
-2009, Table 4.1 and Fig. 4.1):
-
-==============================  ==========  =========  =================  ==================
-Segment (end points)            Length      Mass       COM from proximal  Radius of gyration
-                                                       (fraction)         about COM (fraction)
-==============================  ==========  =========  =================  ==================
-HAT (greater trochanter to      0.288 H     0.678 M    0.626              0.496
-glenohumeral joint)             (Fig. 4.1:
-                                0.818-0.530)
-Thigh (greater trochanter to    0.245 H     0.100 M    0.433              0.323
-femoral condyles)
-Leg/shank (femoral condyles     0.246 H     0.0465 M   0.433              0.302
-to medial malleolus)
-Foot                            0.152 H     0.0145 M   box centre         uniform box
-                                long,                  (Winter: 0.50 of
-                                0.055 H                malleolus to
-                                wide                   metatarsal II)
-Ankle height                    0.039 H
-==============================  ==========  =========  =================  ==================
+Every length and mass comes from ``exoped_env.core.body.PilotParams`` (Winter's anthropometric
+fractions of body height H and body mass M; the table is in ``exoped_env.core.body``),
+``ExoParams`` (the exoskeleton's own parts, assumptions) and
+``exoped_env.core.actuators.DriveParams`` (motor + gearhead). ``exoped_env.core.body.leg_lengths``
+is the one source of the thigh and shank lengths that the model and the planner / inverse
+kinematics share. The standing hip (greater trochanter) height is thigh + shank + ankle height =
+0.530 H, as in Winter's Fig. 4.1; the hip joint centre is put at the greater trochanter.
 
 Feet: each foot is one rigid body on a passive ankle hinge; its mass and inertia are those of the
 whole foot (a uniform box from heel to toe tip), but only its rigid part bears on the floor. The
@@ -47,9 +29,6 @@ k_ankle x angle / 0.20 m, about the body weight at 800 N m/rad and 12 deg. In ex
 swing foot then carried the whole pilot (~900 N, 2.4-3.8 s) and was dragged forward while the
 stance foot, unloaded, slid back: the pelvis ended at 0.53 m of the planned 0.90 m. With the sole
 ending at the ball it ends at 0.89 m.
-
-Standing hip (greater trochanter) height is thigh + shank + ankle height = 0.530 H, as in Winter's
-Fig. 4.1; the hip joint centre is put at the greater trochanter.
 
 Exoskeleton parts (``ExoParams``): the paper gives no masses. The defaults are assumptions for a
 20 kg exoskeleton of Exoped's type (4 drives of ~2 kg each: EC 90 flat 0.6 kg + gearhead and
@@ -84,13 +63,13 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any, NamedTuple
+from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from exoped_env.actuators import (
+from exoped_env.core.actuators import (
     AMBIENT_TEMPERATURE,
     DEFAULT_KD,
     DEFAULT_KI,
@@ -100,6 +79,7 @@ from exoped_env.actuators import (
     DCMotorSettings,
     DriveParams,
 )
+from exoped_env.core.body import PilotParams, leg_lengths
 
 __all__ = [
     "ANKLE_DAMPING",
@@ -109,12 +89,9 @@ __all__ = [
     "SUPPORT_STIFFNESS",
     "ExoParams",
     "JointLimits",
-    "LegLengths",
     "ModelIndex",
-    "PilotParams",
     "build_model",
     "build_spec",
-    "leg_lengths",
     "standing_qpos",
 ]
 
@@ -153,101 +130,6 @@ def _check(name: str, value: float, unit: str, *, allow_zero: bool = False) -> N
     if not ok:
         bound = ">= 0" if allow_zero else "> 0"
         raise ValueError(f"{name} must be finite and {bound} {unit}, got {value!r}")
-
-
-class LegLengths(NamedTuple):
-    """The lengths the planner and the inverse kinematics need (m)."""
-
-    thigh: float  # l_T: hip to knee
-    shank: float  # l_S: knee to ankle
-    ankle_height: float  # ankle above the sole; the planner's y = 0 is this high above the floor
-
-
-@dataclass(frozen=True)
-class PilotParams:
-    """The pilot's body: Winter (2009) Table 4.1 fractions of height and mass (module table)."""
-
-    height: float = 1.75  # m
-    mass: float = 75.0  # kg
-
-    def __post_init__(self) -> None:
-        _check("height", self.height, "m")
-        _check("mass", self.mass, "kg")
-
-    # Lengths (m)
-    @property
-    def thigh_length(self) -> float:
-        return 0.245 * self.height
-
-    @property
-    def shank_length(self) -> float:
-        return 0.246 * self.height
-
-    @property
-    def ankle_height(self) -> float:
-        return 0.039 * self.height
-
-    @property
-    def foot_length(self) -> float:
-        return 0.152 * self.height
-
-    @property
-    def foot_width(self) -> float:
-        return 0.055 * self.height
-
-    @property
-    def hat_length(self) -> float:
-        """Greater trochanter (0.530 H) to glenohumeral joint (0.818 H), Fig. 4.1."""
-        return (0.818 - 0.530) * self.height
-
-    # Masses (kg)
-    @property
-    def hat_mass(self) -> float:
-        return 0.678 * self.mass
-
-    @property
-    def thigh_mass(self) -> float:
-        return 0.100 * self.mass
-
-    @property
-    def shank_mass(self) -> float:
-        return 0.0465 * self.mass
-
-    @property
-    def foot_mass(self) -> float:
-        return 0.0145 * self.mass
-
-    # Centres of mass, from the proximal joint along the segment (m)
-    @property
-    def hat_com(self) -> float:
-        return 0.626 * self.hat_length
-
-    @property
-    def thigh_com(self) -> float:
-        return 0.433 * self.thigh_length
-
-    @property
-    def shank_com(self) -> float:
-        return 0.433 * self.shank_length
-
-    # Radii of gyration about the segment's COM (m)
-    @property
-    def hat_gyration(self) -> float:
-        return 0.496 * self.hat_length
-
-    @property
-    def thigh_gyration(self) -> float:
-        return 0.323 * self.thigh_length
-
-    @property
-    def shank_gyration(self) -> float:
-        return 0.302 * self.shank_length
-
-
-def leg_lengths(pilot: PilotParams | None = None) -> LegLengths:
-    """Thigh length l_T, shank length l_S and ankle height (m): the model's and the planner's."""
-    pilot = PilotParams() if pilot is None else pilot
-    return LegLengths(pilot.thigh_length, pilot.shank_length, pilot.ankle_height)
 
 
 @dataclass(frozen=True)

@@ -11,9 +11,9 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exoped_env import planner
-from exoped_env.experiments import SCHEDULES, params_at
-from exoped_env.gait import GaitGenerator, GaitSample, PeakMode
+from exoped_env.core import planner
+from exoped_env.core.experiments import SCHEDULES, params_at
+from exoped_env.core.gait import GaitGenerator, GaitSample, PeakMode
 
 FIGURE_DT = 0.001  # s, step of the closed-loop planner runs
 

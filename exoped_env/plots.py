@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from exoped_env.gait import COORDINATES, JOINTS  # noqa: E402
+from exoped_env.core.gait import COORDINATES, JOINTS  # noqa: E402
 
 _DPI = 120
 _LINESTYLES = ("-", "--", "-.", ":")

@@ -630,7 +630,7 @@ def write_plots(
 ) -> list[Path]:
     """The paper's figures for episode 0 of every policy, overlaid (Figs. 14-21 style)."""
     from exoped_env import plots
-    from exoped_env.gait import JOINTS
+    from exoped_env.core.gait import JOINTS
 
     if not traces:
         return []

@@ -184,6 +184,20 @@ def results_table(env_id: str, stats: Mapping[str, Mapping[str, Any]], learner: 
     return "\n".join(lines)
 
 
+def runs_table(run_dirs: Sequence[Path], stats: Mapping[str, Mapping[str, Any]]) -> str:
+    """Markdown table of the runs: the selected model and its test mean return."""
+    lines = [
+        "| run | selected at step | validation return | test mean return |",
+        "|---|---|---|---|",
+    ]
+    test = stats.get("PPO", {}).get("runs", [])
+    for j, run_dir in enumerate(run_dirs):
+        best = json.loads((run_dir / "best.json").read_text())
+        score = f"{test[j]:.1f}" if j < len(test) else "-"
+        lines.append(f"| {run_dir.name} | {best['step']:,} | {best['mean_reward']:.1f} | {score} |")
+    return "\n".join(lines)
+
+
 def read_curve(run_dir: Path) -> np.ndarray:
     """A run's learning curve ``(k, 4)``: step, wall-clock s, mean and std return."""
     path = run_dir / "eval" / "curve.csv"
@@ -250,7 +264,8 @@ def run_study(
                 for label, runs in episodes_by_policy.items()
             },
         }
-        lines += [f"## {env_id}", "", results_table(env_id, stats), "", f"![]({curve.name})", ""]
+        lines += [f"## {env_id}", "", results_table(env_id, stats), "", runs_table(run_dirs, stats)]
+        lines += ["", f"![learning curves of {env_id}]({curve.name})", ""]
     (out / "study.json").write_text(json.dumps(report, indent=1) + "\n")
     (out / "results.md").write_text("\n".join(lines))
     return report

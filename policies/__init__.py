@@ -3,7 +3,7 @@
 Registry: a name -> a factory ``(context: GaitContext, **params) -> BaselinePolicy``.
 
 - ``experiment1``, ``experiment2``: the schedules of the paper's two experiments
-  (``exoped_env.experiments``; experiment 2's values are our documented choice).
+  (``exoped_env.core.experiments``; experiment 2's values are our documented choice).
 - ``constant``: one gait throughout, by default Ls 0.6 m, Hs 0.1 m, ts 1.2 s (a prototype's
   gait, ``docs/paper.md``); ``step_length``, ``clearance``, ``step_time`` may be given.
 - ``obstacle_aware``: the gait of another baseline (``over=gait_library`` by default,

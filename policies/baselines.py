@@ -25,10 +25,10 @@ from typing import Any
 
 import numpy as np
 
-from exoped_env.actions import ActionMap, step_length_scale
 from exoped_env.batch_env import BASE_OBSERVATION, N_BASE_OBS, obstacle_observation
-from exoped_env.experiments import SCHEDULES, Schedule, params_at
-from exoped_env.gait import GaitParams
+from exoped_env.core.actions import ActionMap, step_length_scale
+from exoped_env.core.experiments import SCHEDULES, Schedule, params_at
+from exoped_env.core.gait import GaitParams
 
 # Observation layout: read from the env's one source, ``batch_env.BASE_OBSERVATION``.
 _OBS = BASE_OBSERVATION
@@ -234,7 +234,7 @@ class SchedulePolicy(BaselinePolicy):
 
 
 def experiment_policy(context: GaitContext, experiment: str) -> SchedulePolicy:
-    """The schedule of ``"experiment1"`` or ``"experiment2"`` (``exoped_env.experiments``)."""
+    """The schedule of ``"experiment1"`` or ``"experiment2"`` (``exoped_env.core.experiments``)."""
     if experiment not in SCHEDULES:
         raise ValueError(f"experiment must be one of {sorted(SCHEDULES)}, got {experiment!r}")
     return SchedulePolicy(context, SCHEDULES[experiment][0], name=experiment)
@@ -562,7 +562,7 @@ class ScalingRule(_PilotAndCommand):
         self.clearance = float(clearance)
 
     def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        from exoped_env.model import PilotParams, leg_lengths
+        from exoped_env.core.body import PilotParams, leg_lengths
 
         heights, speeds = self._pilot_and_command(observations, rows)
         (ls_low, ls_high), (ts_low, ts_high) = (

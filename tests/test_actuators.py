@@ -1,4 +1,4 @@
-"""Tests of exoped_env.actuators: drive numbers, current and power, heating and derating."""
+"""Tests of exoped_env.core.actuators: drive numbers, current and power, heating and derating."""
 
 from __future__ import annotations
 
@@ -8,7 +8,7 @@ import mujoco
 import numpy as np
 import pytest
 
-from exoped_env.actuators import (
+from exoped_env.core.actuators import (
     DriveParams,
     HousingNode,
     MotorParams,

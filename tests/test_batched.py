@@ -219,7 +219,7 @@ def test_patients_of_different_size_run_side_by_side_as_single_envs():
 
 
 def test_a_patients_leg_lengths_reach_the_model_the_planner_and_the_ik():
-    from exoped_env.kinematics import forward
+    from exoped_env.core.kinematics import forward
     from exoped_env.model import ModelIndex
 
     venv = ExopedVectorEnv(3, **PATIENTS)
@@ -277,7 +277,8 @@ def test_a_patient_is_drawn_from_the_seed():
 def test_patient_models_differ_only_in_the_fields_set_model_copies():
     import mujoco.batch as mb
 
-    from exoped_env.model import PilotParams, build_model
+    from exoped_env.core.body import PilotParams
+    from exoped_env.model import build_model
     from exoped_env.physics import PATIENT_FIELDS
 
     a = build_model(pilot=PilotParams(1.75, 75.0))
@@ -313,7 +314,7 @@ def test_commands_and_patients_run_side_by_side_as_single_envs():
 
 
 def test_the_command_is_in_the_observation_and_the_tracking_reward_peaks_there():
-    from exoped_env.rewards import tracking
+    from exoped_env.core.rewards import tracking
 
     env = gym.make("Exoped-v1", **COMMAND)
     obs, _ = env.reset(seed=2)

@@ -15,10 +15,10 @@ from gymnasium.utils.env_checker import check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import exoped_env  # noqa: F401  (registers the ids)
-from exoped_env.actions import ActionMap
+from exoped_env.core.actions import ActionMap
+from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
+from exoped_env.core.gait import GaitParams
 from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, keyword_defaults
-from exoped_env.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
-from exoped_env.gait import GaitParams
 
 IDS = ("Exoped-v1", "ExopedObstacles-v1")
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "env"

@@ -89,7 +89,7 @@ def test_episode_metrics_by_hand():
     obs, info = env.reset(seed=0)
     x0, total, energy = info["x_position"], 0.0, 0.0
     base = env.unwrapped
-    from exoped_env.actuators import winding_resistance
+    from exoped_env.core.actuators import winding_resistance
 
     drive = base.drive
     kt, ratio = drive.motor.torque_constant, drive.gear_ratio

@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
-from exoped_env import planner
-from exoped_env.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
-from exoped_env.gait import LEFT, RIGHT, GaitGenerator, GaitParams, hip_drop
+from exoped_env.core import planner
+from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
+from exoped_env.core.gait import LEFT, RIGHT, GaitGenerator, GaitParams, hip_drop
 
 THIGH, SHANK = 0.42875, 0.4305  # m: 0.245 and 0.246 of 1.75 m (Winter)
 LEG = THIGH + SHANK

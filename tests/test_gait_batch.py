@@ -8,8 +8,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from exoped_env import kinematics
-from exoped_env.gait import (
+from exoped_env.core import kinematics
+from exoped_env.core.gait import (
     LEFT,
     PARAM_RANGES,
     RIGHT,

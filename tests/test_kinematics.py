@@ -1,4 +1,4 @@
-"""Tests for exoped_env.kinematics: eqs. (1)-(3) of Kazemi & Ozgoli, hip sign corrected."""
+"""Tests for exoped_env.core.kinematics: eqs. (1)-(3) of Kazemi & Ozgoli, hip sign corrected."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from exoped_env.kinematics import FULL_EXTENSION_TOL, forward, inverse, jacobian
+from exoped_env.core.kinematics import FULL_EXTENSION_TOL, forward, inverse, jacobian
 
 # Thigh and shank of a 1.75 m person (0.245 and 0.246 of the height), equal segments,
 # and strongly unequal ones either way round.

@@ -10,15 +10,14 @@ import mujoco
 import numpy as np
 import pytest
 
-from exoped_env.actuators import JOINT_NAMES, DriveParams
+from exoped_env.core.actuators import JOINT_NAMES, DriveParams
+from exoped_env.core.body import PilotParams, leg_lengths
 from exoped_env.model import (
     ExoParams,
     JointLimits,
     ModelIndex,
-    PilotParams,
     build_model,
     build_spec,
-    leg_lengths,
     standing_qpos,
 )
 

@@ -5,8 +5,8 @@ import pytest
 
 import reproduce_paper
 from exoped_env import paper
-from exoped_env.experiments import EXPERIMENT_2, params_at
-from exoped_env.model import leg_lengths
+from exoped_env.core.body import leg_lengths
+from exoped_env.core.experiments import EXPERIMENT_2, params_at
 
 
 def test_fig10_and_fig11_end_on_their_targets():

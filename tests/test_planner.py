@@ -1,4 +1,4 @@
-"""Tests for exoped_env.planner: T_x and T_y of Kazemi & Ozgoli, eqs. (4)-(21)."""
+"""Tests for exoped_env.core.planner: T_x and T_y of Kazemi & Ozgoli, eqs. (4)-(21)."""
 
 from __future__ import annotations
 
@@ -11,8 +11,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import Polynomial
 
-from exoped_env import planner
-from exoped_env.planner import (
+from exoped_env.core import planner
+from exoped_env.core.planner import (
     PeakWeight,
     peak_weight,
     peak_weight_from_state,

@@ -13,9 +13,9 @@ from stable_baselines3.common.evaluation import evaluate_policy
 
 import exoped_env  # noqa: F401
 from exoped_env import paper
-from exoped_env.actions import ActionMap
 from exoped_env.batch_env import N_BASE_OBS
-from exoped_env.experiments import EXPERIMENT_1, EXPERIMENT_2, params_at
+from exoped_env.core.actions import ActionMap
+from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_2, params_at
 from policies import (
     BASELINES,
     ConstantGait,

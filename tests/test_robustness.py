@@ -31,8 +31,8 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 import exoped_env  # noqa: F401  (registers the ids)
-from exoped_env.actuators import JOINT_NAMES, torque_limits
-from exoped_env.gait import COORDINATES, BatchGaitGenerator, GaitGenerator, GaitParams
+from exoped_env.core.actuators import JOINT_NAMES, torque_limits
+from exoped_env.core.gait import COORDINATES, BatchGaitGenerator, GaitGenerator, GaitParams
 from exoped_env.model import ModelIndex
 from policies import make_baseline
 

@@ -5,7 +5,7 @@
 Figs. 10-13 (T_x and T_y, fixed and changing boundary conditions; Fig. 13's unstated changes
 are ours, see ``exoped_env.paper.FIG13_CHANGES``), Figs. 14-16 (experiment 1: parameters, x
 and y of the joints), Figs. 21-23 (experiment 2, values chosen in
-``exoped_env.experiments``) and the planned joint angles of both experiments. The leg
+``exoped_env.core.experiments``) and the planned joint angles of both experiments. The leg
 lengths come from the pilot model (Winter's anthropometric fractions of the height).
 ``--simulate`` also drives both experiments through ``Exoped-v1`` and writes the paper's
 per-joint figures (reference and real angle, control signal, motor current: Figs. 17-20 and
@@ -21,8 +21,8 @@ from pathlib import Path
 import numpy as np
 
 from exoped_env import paper, plots
-from exoped_env.gait import JOINTS
-from exoped_env.model import PilotParams, leg_lengths
+from exoped_env.core.body import PilotParams, leg_lengths
+from exoped_env.core.gait import JOINTS
 
 
 def reproduce(out: Path, height: float = 1.75) -> list[Path]:

@@ -29,7 +29,7 @@ from typing import Literal, NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from exoped_env import kinematics, planner
+from exoped_env.core import kinematics, planner
 
 FloatArray = NDArray[np.float64]
 

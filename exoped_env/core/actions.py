@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exoped_env.gait import PARAM_RANGES, GaitParams
+from exoped_env.core.gait import PARAM_RANGES, GaitParams
 
 #: m: the pilot height whose step lengths the ranges give; others scale by height over this
 REFERENCE_HEIGHT = 1.75

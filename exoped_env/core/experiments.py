@@ -31,7 +31,7 @@ from __future__ import annotations
 import bisect
 import math
 
-from exoped_env.gait import GaitParams
+from exoped_env.core.gait import GaitParams
 
 Schedule = tuple[tuple[float, GaitParams], ...]
 

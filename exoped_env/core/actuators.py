@@ -69,8 +69,8 @@ neglected), no-load joint speed 2.52 rad/s. The 36 V supply bounds the torque al
 by the speed-torque line 472 N m - 187 N m s/rad x |velocity| (``torque_limits``): below the peak
 torque above 1.56 rad/s. Motor friction and iron losses are neglected.
 
-How the simulation uses this (``model.build_spec``): each joint is driven by MuJoCo's own DC
-motor actuator (``dcmotor``), which runs, at every physics step and inside ``mj_step``, the
+How the simulation uses this (``exoped_env.model.build_spec``): each joint is driven by MuJoCo's
+own DC motor actuator (``dcmotor``), which runs, at every physics step and inside ``mj_step``, the
 driver's PID on position and velocity setpoints (integral clamped), the voltage clamp at the
 supply voltage (which is the speed-torque line), the current limit, and a winding thermal node
 whose resistance rises with temperature. ``DriveParams.dcmotor`` gives its motor-side settings.
@@ -83,8 +83,8 @@ model stays here, in numpy, once per control tick: the housing, a second and slo
 between the winding and the ambient (``HousingNode``), and the driver's derating of the current
 limit as the winding nears its maximum temperature (``derated_torque_limit``).
 
-Sign conventions: joint torque and velocity as in the MuJoCo model (see model.py); the order of
-the four actuated joints is right hip, right knee, left hip, left knee.
+Sign conventions: joint torque and velocity as in the MuJoCo model (see ``exoped_env.model``);
+the order of the four actuated joints is right hip, right knee, left hip, left knee.
 """
 
 from __future__ import annotations

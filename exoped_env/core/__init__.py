@@ -1,0 +1,26 @@
+"""The numeric core of exoped: everything a controller of the real exoskeleton needs, numpy only.
+
+These modules import only numpy, the standard library and each other: no Gymnasium, no MuJoCo,
+no torch. A robot controller can run the paper's planner and pattern generator on the pilot's
+leg lengths, map a policy's action to gait parameters and track the drives' heating without the
+simulation stack installed; ``exoped_env.env``, ``exoped_env.batch_env`` and ``exoped_env.model``
+build the Gymnasium environments and the MuJoCo body on top of them.
+
+Modules:
+
+- ``planner``: the paper's real-time planners T_x and T_y (Theorems 1 and 2) and the peak
+  weight k (eq. 20).
+- ``gait``: the walking pattern generator (Tables 1-2, eqs. 22-23): ``GaitParams``,
+  ``GaitGenerator`` and its batched form ``BatchGaitGenerator``.
+- ``kinematics``: forward and inverse leg kinematics and the Jacobian (eqs. 1-3).
+- ``actuators``: the drives' data (EC 90 flat + gearhead), the MuJoCo dcmotor settings as plain
+  numbers, torque limits, current and power, the housing thermal node and the derating.
+- ``rewards``: the reward terms and their weights.
+- ``actions``: the action map between a policy's [-1, 1] actions and the gait parameters.
+- ``experiments``: the paper's experiment schedules of gait parameters.
+- ``body``: the pilot's body parameters (Winter's anthropometry) and the leg lengths shared by
+  the model, the planner and the inverse kinematics.
+
+Import the modules themselves (``from exoped_env.core.gait import GaitGenerator``); this package
+imports none of them.
+"""
