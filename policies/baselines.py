@@ -269,14 +269,10 @@ class _PilotAndCommand(_StrideHeld):
 
     def __init__(self, context: GaitContext, nominal_speed: float, pilot_height: float) -> None:
         super().__init__(context)
-        for name, value, low, high in (
+        _check_numbers(
             ("nominal_speed", nominal_speed, 0.0, 1.0),
             ("pilot_height", pilot_height, 1.4, 2.1),
-        ):
-            if isinstance(value, bool) or not (
-                isinstance(value, int | float) and low <= value <= high
-            ):
-                raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
+        )
         self.nominal_speed = float(nominal_speed)
         self.pilot_height = float(pilot_height)
         structure = context.observation_structure or {}
@@ -374,7 +370,7 @@ class ObstacleAwareGait(_StrideHeld):
         nominal = GaitParams(step_length, clearance, step_time)
         _check_in_map(nominal, self.action_map)
         _check_in_map(GaitParams(step_length, clearance, crossing_step_time), self.action_map)
-        for name, value, low, high in (
+        _check_numbers(
             ("margin", margin, 0.0, 0.5),
             ("height_margin", height_margin, 0.0, 0.2),
             ("peak_fraction", peak_fraction, 0.1, 1.0),
@@ -382,11 +378,7 @@ class ObstacleAwareGait(_StrideHeld):
             ("max_heel_on_top", max_heel_on_top, 0.0, 0.5),
             ("toe_margin", toe_margin, 0.0, 0.5),
             ("gap_unit", gap_unit, 1e-3, 1.0),
-        ):
-            if isinstance(value, bool) or not (
-                isinstance(value, int | float) and low <= value <= high
-            ):
-                raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
+        )
         if isinstance(n_candidates, bool) or not (
             isinstance(n_candidates, int) and n_candidates >= 2
         ):
@@ -509,6 +501,13 @@ class ObstacleAwareGait(_StrideHeld):
         return np.where(infeasible, np.inf, cost), height
 
 
+def _check_numbers(*checks: tuple[str, Any, float, float]) -> None:
+    """Fail, naming the parameter and its range, unless each value is a number in range."""
+    for name, value, low, high in checks:
+        if isinstance(value, bool) or not (isinstance(value, int | float) and low <= value <= high):
+            raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
+
+
 def _pilot_heights(observed: np.ndarray) -> np.ndarray:
     """Observed pilot heights (m), kept inside the range a pilot model can have."""
     return np.clip(np.nan_to_num(observed, nan=PILOT_HEIGHT_LIMITS[0]), *PILOT_HEIGHT_LIMITS)
@@ -552,11 +551,7 @@ class ScalingRule(_PilotAndCommand):
         pilot_height: float = 1.75,
     ) -> None:
         super().__init__(context, nominal_speed, pilot_height)
-        for name, value, low, high in (("step_fraction", step_fraction, 0.0, 1.2),):
-            if isinstance(value, bool) or not (
-                isinstance(value, int | float) and low <= value <= high
-            ):
-                raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
+        _check_numbers(("step_fraction", step_fraction, 0.0, 1.2))
         _check_in_map(GaitParams(0.0, clearance, self.action_map.step_time[1]), self.action_map)
         self.step_fraction = float(step_fraction)
         self.clearance = float(clearance)
