@@ -8,7 +8,7 @@
 # learning rate 1e-4 and minibatches of 1024 keep PPO's steps small (approx KL).
 algo: ppo
 seed: 0
-total_timesteps: 2000000
+total_timesteps: 1000000     # the learning study's budget per run (docs/learning_protocol.md)
 env:
   id: ExopedObstacles-v1
   # Env constructor kwargs, one to one: the defaults, updated by the

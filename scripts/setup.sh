@@ -14,5 +14,5 @@ fi
 "$VENV/bin/python" -m pip install --quiet --upgrade pip
 # The CPU build of torch first and pinned: an unpinned torch pulls a CUDA build of several GB.
 "$VENV/bin/python" -m pip install --quiet torch==2.13.0 -c constraints.txt
-"$VENV/bin/python" -m pip install --quiet -e ".[dev]" -c constraints.txt
+"$VENV/bin/python" -m pip install --quiet -e ".[dev,zoo]" -c constraints.txt  # zoo: tests/test_rl_zoo.py
 echo "$want" > "$stamp"
