@@ -241,7 +241,11 @@ def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path) -> Path:
 
 
 def run_study(
-    runs_folder: Path, out: Path, episodes: int = N_TEST, seed: int = TEST_SEED
+    runs_folder: Path,
+    out: Path,
+    episodes: int = N_TEST,
+    seed: int = TEST_SEED,
+    env_ids: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """Evaluate every task found in ``runs_folder``; write ``study.json``, ``results.md``,
     the curves into ``out``; return the statistics."""
@@ -250,6 +254,8 @@ def run_study(
     report: dict[str, Any] = {"test_seeds": [seeds[0], seeds[-1]], "tasks": {}}
     lines = [f"Test episodes: seeds {seeds[0]}-{seeds[-1]}, {episodes} per run and baseline.", ""]
     for env_id, run_dirs in find_runs(runs_folder).items():
+        if env_ids and env_id not in env_ids:
+            continue
         print(f"{env_id}: {len(run_dirs)} runs")
         episodes_by_policy = evaluate_task(env_id, run_dirs, BASELINES.get(env_id, ()), seeds)
         stats = statistics(episodes_by_policy)
@@ -277,8 +283,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument("--episodes", type=int, default=N_TEST, help="test episodes")
     parser.add_argument("--seed", type=int, default=TEST_SEED, help="seed of test episode 0")
+    parser.add_argument("--env", action="append", help="only this task (repeatable)")
     args = parser.parse_args(argv)
-    run_study(args.runs, args.out, args.episodes, args.seed)
+    run_study(args.runs, args.out, args.episodes, args.seed, args.env)
     print((args.out / "results.md").read_text())
     return 0
 
