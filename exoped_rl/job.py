@@ -116,7 +116,7 @@ def _append_statistics(report: Path, results: dict[str, Any], run_dir: Path, env
 
     episodes = episodes_of_evaluation(results)
     learner = results["policies"][0]["label"]
-    stats = statistics(episodes, learner=learner)
+    stats = statistics(episodes, learner=learner, reps=500)  # 500 resamples: a quick report
     curve = plot_curves(env_id, [run_dir], report / "curve.png")
     text = (
         "\n## Interquartile means (rliable)\n\n"

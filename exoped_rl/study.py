@@ -98,7 +98,10 @@ def score_matrix(runs: Sequence[Sequence[EpisodeResult]], metric: str = "return"
 
 
 def statistics(
-    episodes: Mapping[str, Sequence[Sequence[EpisodeResult]]], learner: str = "PPO", seed: int = 0
+    episodes: Mapping[str, Sequence[Sequence[EpisodeResult]]],
+    learner: str = "PPO",
+    seed: int = 0,
+    reps: int = REPS,
 ) -> dict[str, dict[str, Any]]:
     """IQM of the return with its 95 % stratified-bootstrap interval (over runs and episodes)
     per policy, and the probability that ``learner`` improves on each baseline."""
@@ -111,7 +114,7 @@ def statistics(
     def iqm(x: np.ndarray) -> np.ndarray:
         return np.array([metrics.aggregate_iqm(x)])
 
-    point, interval = rly.get_interval_estimates(scores, iqm, task_bootstrap=True, reps=REPS)
+    point, interval = rly.get_interval_estimates(scores, iqm, task_bootstrap=True, reps=reps)
     out: dict[str, dict[str, Any]] = {}
     for label in scores:
         out[label] = {
@@ -125,7 +128,7 @@ def statistics(
             return np.array([metrics.probability_of_improvement(x, y)])
 
         if pairs:
-            p_point, p_interval = rly.get_interval_estimates(pairs, improvement, reps=REPS)
+            p_point, p_interval = rly.get_interval_estimates(pairs, improvement, reps=reps)
             for label in pairs:
                 out[label]["p_improvement"] = float(p_point[label][0])
                 out[label]["p_improvement_ci"] = [

@@ -28,12 +28,19 @@ OUT = ROOT / "policies" / "pretrained"
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--runs", type=Path, required=True)
-    parser.add_argument("--study", type=Path, default=None, help="the study's report folder")
+    parser.add_argument(
+        "--study", type=Path, action="append", default=[], help="a study report folder"
+    )
+    parser.add_argument("--env", action="append", help="only this task (repeatable)")
     args = parser.parse_args()
-    study = None
-    if args.study is not None:
-        study = json.loads((args.study / "study.json").read_text())
+    tasks, test_seeds = {}, None
+    for folder in args.study:
+        study = json.loads((folder / "study.json").read_text())
+        tasks.update(study["tasks"])
+        test_seeds = study["test_seeds"]
     for env_id, run_dirs in find_runs(args.runs).items():
+        if args.env and env_id not in args.env:
+            continue
         scored = [(json.loads((d / "best.json").read_text()), d) for d in run_dirs]
         best, run_dir = max(scored, key=lambda item: item[0]["mean_reward"])
         folder = OUT / env_id
@@ -50,12 +57,12 @@ def main() -> int:
             "versions": json.loads((run_dir / "versions.json").read_text()),
             "all_runs": {d.name: s["mean_reward"] for s, d in scored},
         }
-        if study is not None:
-            task = study["tasks"][env_id]
+        if env_id in tasks:
+            task = tasks[env_id]
             index = [Path(r).name for r in task["runs"]].index(run_dir.name)
             returns = [e["metrics"]["return"] for e in task["episodes"]["PPO"][index]]
             provenance["test_mean_return"] = sum(returns) / len(returns)
-            provenance["test_seeds"] = study["test_seeds"]
+            provenance["test_seeds"] = test_seeds
         (folder / "provenance.json").write_text(json.dumps(provenance, indent=1) + "\n")
         print(f"{env_id}: {run_dir.name} (validation {best['mean_reward']:.1f}) -> {folder}")
     return 0

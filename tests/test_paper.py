@@ -58,8 +58,8 @@ def test_reproduce_command_writes_every_figure(tmp_path):
         ("experiment2", 1.343, (0.46, 0.36, 0.52, 0.36)),
     ],
 )
-def test_the_experiments_table_in_readme_is_reproduced(experiment, pelvis_x, rms_deg):
-    """README's table of the paper's experiments through Exoped-v1, to its printed digits."""
+def test_the_experiments_table_in_the_docs_is_reproduced(experiment, pelvis_x, rms_deg):
+    """docs/results_v1_fixed_pilot.md's table of the paper's experiments, to its digits."""
     run = paper.simulate_experiment(experiment)
     assert not run.fell
     assert run.pelvis[-1, 0] == pytest.approx(pelvis_x, abs=5e-4)

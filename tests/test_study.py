@@ -34,7 +34,8 @@ def test_iqm_intervals_and_probability_of_improvement():
     baseline = rng.normal(8.0, 1.0, (1, 40))
     same = baseline.copy()
     result = statistics(
-        {"PPO": _episodes(learner), "base": _episodes(baseline), "twin": _episodes(same)}
+        {"PPO": _episodes(learner), "base": _episodes(baseline), "twin": _episodes(same)},
+        reps=200,
     )
     # the IQM is the 25 %-trimmed mean of all scores
     assert result["PPO"]["iqm_return"] == pytest.approx(
@@ -47,7 +48,7 @@ def test_iqm_intervals_and_probability_of_improvement():
     assert result["base"]["p_improvement"] > 0.8
     assert result["base"]["p_improvement"] == result["twin"]["p_improvement"]
     assert result["base"]["trips_per_m"] == pytest.approx(0.5)  # 20 trips over 40 m
-    equal = statistics({"PPO": _episodes(baseline), "base": _episodes(baseline)})
+    equal = statistics({"PPO": _episodes(baseline), "base": _episodes(baseline)}, reps=50)
     assert equal["base"]["p_improvement"] == pytest.approx(0.5)
 
 
