@@ -118,7 +118,7 @@ class ActionMap:
             # the map of to_values; round-off may push the ends a hair past the range
             values[i] = min(max(low + 0.5 * (v + 1.0) * (high - low), low), high)
         # in range by construction: the ranges lie in PARAM_RANGES (checked in __post_init__)
-        return MappedAction(GaitParams._unchecked(*values), clipped)
+        return MappedAction(GaitParams.unchecked(*values), clipped)
 
     def map_batch(
         self, actions: np.ndarray, step_length_scale: np.ndarray | None = None

@@ -102,8 +102,12 @@ class GaitParams:
             object.__setattr__(self, name, number)
 
     @classmethod
-    def _unchecked(cls, step_length: float, clearance: float, step_time: float) -> GaitParams:
-        """For callers whose floats lie in ``PARAM_RANGES`` by construction (the action map)."""
+    def unchecked(cls, step_length: float, clearance: float, step_time: float) -> GaitParams:
+        """GaitParams without the range checks, for the per-tick fast path.
+
+        Precondition (not checked): finite floats inside ``PARAM_RANGES``, as the action map
+        produces by construction.
+        """
         params = object.__new__(cls)
         object.__setattr__(params, "step_length", step_length)
         object.__setattr__(params, "clearance", clearance)
@@ -477,7 +481,9 @@ class BatchGaitGenerator:
         np.subtract(position[..., 4], position[..., 0], out=relative[0, 1])
         np.subtract(position[..., 3], position[..., 1], out=relative[1, 0])
         np.subtract(position[..., 5], position[..., 1], out=relative[1, 1])
-        hip, knee, clamped, excess = kinematics._inverse(relative[0], relative[1], thigh, shank)
+        hip, knee, clamped, excess = kinematics.inverse_unchecked(
+            relative[0], relative[1], thigh, shank
+        )
         joints = np.empty(position.shape[:-1] + (4,))  # hip_r, knee_r, hip_l, knee_l
         joints[..., 0] = hip[0]
         joints[..., 1] = knee[0]
@@ -732,7 +738,7 @@ class BatchGaitGenerator:
         remaining = t_end - time
         state = self._state[:, rows]
         if self.peak_mode == "paper":  # eq. (20, k) from the stride's start, every plan
-            k = planner._paper_peak_weight(
+            k = planner.paper_peak_weight(
                 (t_end - self._t0[rows])[:, None], self._y0[rows], y_peak, y_final
             )
             self._k[rows, 1::2] = np.where(new[:, None], k, self._k[rows, 1::2])
@@ -780,12 +786,12 @@ class BatchGaitGenerator:
         those are computed (the same numbers row by row, less work).
         """
         if solve.size < _COMPACT_ROWS or 2 * np.count_nonzero(solve) > solve.size:
-            return planner._peak_weight_batch(y[0], y[1], y[2], y_peak, y_final, remaining)
+            return planner.peak_weight_batch(y[0], y[1], y[2], y_peak, y_final, remaining)
         k = np.zeros(solve.shape)
         reachable = np.ones(solve.shape, dtype=bool)
         flat = np.flatnonzero(solve)
         state = y.reshape(3, -1)[:, flat]
-        k.reshape(-1)[flat], reachable.reshape(-1)[flat] = planner._peak_weight_batch(
+        k.reshape(-1)[flat], reachable.reshape(-1)[flat] = planner.peak_weight_batch(
             state[0],
             state[1],
             state[2],

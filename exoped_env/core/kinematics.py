@@ -26,6 +26,7 @@ __all__ = [
     "LegAngles",
     "forward",
     "inverse",
+    "inverse_unchecked",
     "jacobian",
 ]
 
@@ -166,18 +167,23 @@ def inverse(
     ya = _finite("y", y)
     lt = _length("thigh", thigh)
     ls = _length("shank", shank)
-    hip, knee, clamped, excess = _inverse(xa, ya, lt, ls, tol)
+    hip, knee, clamped, excess = inverse_unchecked(xa, ya, lt, ls, tol)
     return LegAngles(hip[()], knee[()], clamped[()], excess[()])
 
 
-def _inverse(
+def inverse_unchecked(
     xa: NDArray[np.float64],
     ya: NDArray[np.float64],
     lt: float | NDArray[np.float64],
     ls: float | NDArray[np.float64],
     tol: float = FULL_EXTENSION_TOL,
 ) -> tuple[NDArray[np.float64], NDArray[np.float64], NDArray[np.bool_], NDArray[np.float64]]:
-    """:func:`inverse` without input checks, for callers whose inputs are finite arrays."""
+    """:func:`inverse` without its input checks: the fast path of the gait generator's tick.
+
+    Preconditions (not checked): ``xa``, ``ya`` finite float arrays of one shape (ankle
+    relative to hip, m), ``lt``, ``ls`` > 0 broadcasting with them. Returns hip and knee
+    angles, whether the leg was clamped at full extension and by how much (m).
+    """
     reach = lt + ls  # m, full extension
     inner = abs(lt - ls)  # m, fully folded
 

@@ -38,7 +38,9 @@ from numpy.typing import ArrayLike, NDArray
 
 __all__ = [
     "PeakWeight",
+    "paper_peak_weight",
     "peak_weight",
+    "peak_weight_batch",
     "peak_weight_from_state",
     "trajectory",
     "tx_jerk",
@@ -526,7 +528,7 @@ def _peak_weight(
         velocity = np.where(ended, 0.0, velocity)
         acceleration = np.where(ended, 0.0, acceleration)
         remaining = np.where(ended, 1.0, remaining)
-    k, reachable = _peak_weight_batch(
+    k, reachable = peak_weight_batch(
         state[..., 0],
         velocity,
         acceleration,
@@ -537,7 +539,7 @@ def _peak_weight(
     return np.where(ended, 0.0, k), reachable
 
 
-def _peak_weight_batch(
+def peak_weight_batch(
     y: FloatArray,
     velocity: FloatArray,
     acceleration: FloatArray,
@@ -601,7 +603,7 @@ def _peak_weight_batch(
     return k, reachable
 
 
-def _paper_peak_weight(
+def paper_peak_weight(
     duration: FloatArray, y0: FloatArray, y_peak: FloatArray, y_final: FloatArray
 ) -> FloatArray:
     """Eq. (20, k) as printed, elementwise; 0 where it is 0/0, +-inf where only 1/0."""
@@ -647,7 +649,7 @@ def peak_weight(
     y_peak = _finite("y_peak", y_peak, "m")
     y_final = _finite("y_final", y_final, "m")
     if method == "paper":
-        return np.asarray(_paper_peak_weight(duration, y0, y_peak, y_final), dtype=float)[()]
+        return np.asarray(paper_peak_weight(duration, y0, y_peak, y_final), dtype=float)[()]
     if method == "exact":
         shape = np.broadcast_shapes(y0.shape, y_peak.shape, y_final.shape, duration.shape)
         state = np.zeros(shape + (3,))
