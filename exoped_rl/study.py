@@ -58,7 +58,7 @@ def find_runs(folder: Path) -> dict[str, list[Path]]:
 def _model_policy(run_dir: Path, env_id: str) -> tuple[Any, dict[str, Any]]:
     """The selected model of a run and the env kwargs it was trained with."""
     from exoped_rl.envs import make_env
-    from exoped_rl.evaluation import resolve_policy
+    from exoped_rl.loading import resolve_policy
 
     probe = make_env(env_id)
     try:

@@ -31,11 +31,11 @@ from policies.baselines import (
     ConstantGait,
     GaitContext,
     GaitLibrary,
-    ObstacleAwareGait,
     ScalingRule,
     SchedulePolicy,
     experiment_policy,
 )
+from policies.obstacle_aware import ObstacleAwareGait
 
 Factory = Callable[..., BaselinePolicy]
 

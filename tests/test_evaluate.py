@@ -16,15 +16,9 @@ import pytest
 
 import exoped_env  # noqa: F401
 from exoped_rl.config import load_config
-from exoped_rl.evaluation import (
-    METRICS,
-    EvaluationError,
-    detect_algorithm,
-    evaluate,
-    format_table,
-    run_episode,
-)
+from exoped_rl.evaluation import METRICS, evaluate, format_table, run_episode
 from exoped_rl.grid import grid_search, parse_values, policy_spec
+from exoped_rl.loading import EvaluationError, detect_algorithm
 from policies import make_baseline
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -10,7 +10,8 @@ import pytest
 
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_rl.config import ConfigError, config_from_dict, load_config
-from exoped_rl.evaluation import evaluate, load_model, run_episode
+from exoped_rl.evaluation import evaluate, run_episode
+from exoped_rl.loading import load_model
 from exoped_rl.residual import ResidualAction, ResidualPolicy, check_scale, compose
 from policies import make_baseline
 

@@ -11,7 +11,7 @@ from scipy import stats as scipy_stats
 
 import exoped_env  # noqa: F401
 from exoped_rl.episodes import METRICS, EpisodeResult
-from exoped_rl.evaluation import EvaluationError, resolve_policy
+from exoped_rl.loading import EvaluationError, resolve_policy
 from exoped_rl.study import read_curve, statistics
 
 
@@ -77,6 +77,6 @@ def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(env_id):
 
 
 def exoped_env_pretrained():
-    from exoped_rl.evaluation import PRETRAINED
+    from exoped_rl.loading import PRETRAINED
 
     return PRETRAINED

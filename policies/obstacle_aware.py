@@ -1,0 +1,234 @@
+"""``obstacle_aware``: a nominal gait that moves each stride's landing around the obstacles.
+
+Split from ``policies.baselines`` (whose base classes and observation layout it uses): the
+stride planner of the obstacle course.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from exoped_env.core.gait import GaitParams
+from policies.baselines import (
+    ANKLE_SCALE,
+    OBS_LEFT_ANKLE_X,
+    OBS_OBSTACLES,
+    OBS_RIGHT_ANKLE_X,
+    OBS_SWING,
+    OBSTACLE_DISTANCE_SCALE,
+    OBSTACLE_HEIGHT_SCALE,
+    SENSOR_RANGE,
+    GaitContext,
+    GaitLibrary,
+    ScalingRule,
+    _check_in_map,
+    _check_numbers,
+    _StrideHeld,
+)
+
+
+class ObstacleAwareGait(_StrideHeld):
+    """A nominal gait that plans each stride's landing around the obstacles it sees.
+
+    The nominal gait of each stride is that of the baseline ``over`` (``"gait_library"``,
+    ``"scaling"``: the observed pilot and command; ``"constant"``: ``step_length``,
+    ``clearance``, ``step_time``), chosen at the stride's start.
+
+    At the first tick of each stride (the swing leg in the observation changed, or an episode
+    started) it works in the frame of the stance foot: the swing ankle starts at ``s0``, each
+    seen obstacle occupies ``[near, near + depth]`` and has height ``h``. It searches, on a
+    grid over the env's range of Ls, the landing ``s1 = Ls / 2`` of this stride together
+    with the landing ``s2`` of the next one (the stance foot's swing) and keeps the pair of
+    least total cost. For each swing from ``a`` to landing ``b``:
+
+    - infeasible: the landing foot straddles an obstacle's near face or stops with its toe
+      less than ``toe_margin`` before one, the heel lands more than ``max_heel_on_top`` onto
+      an obstacle's top, or the foot starts over an obstacle;
+    - cost: ``((Ls - step_length) / 0.1 m)^2`` plus, for each obstacle the swing crosses,
+      ``((rise_factor * h - gap) / gap_unit)^2`` if the toe's gap ``gap`` to the near face at
+      lift-off is less than ``rise_factor * h`` (the sole rises about as fast as the toe
+      moves forward, so a toe close to a tall face hits it), and
+      ``((margin - g) / gap_unit)^2`` if the heel lands less than ``margin`` past the far
+      face (or on the top). A foot that lands before an obstacle pays the first of these for
+      its toe gap there (it will cross from it later). ``gap_unit`` (2 cm) is coarse enough
+      that crossing from a poor spot costs less than stepping in place for ever.
+
+    A swing that crosses an obstacle uses clearance ``h / peak_fraction + height_margin``
+    (capped by the env's range); other strides the nominal ``clearance``. The parameters
+    chosen at a stride's start are held for the whole stride. With no feasible plan it walks
+    the nominal step at the highest clearance.
+
+    Geometry makes crossing tight: a foot lands at most ``Ls_max / 2`` ahead of the other,
+    and crossing needs that reach to span the stance foot's toe (0.2 m ahead of the ankle),
+    the obstacle (0.1 m) and the landing heel (0.07 m behind the ankle), about 0.37 m. With
+    Ls up to 0.8 m (``ExopedObstacles-v1`` before its range was widened to 1.0 m) that left
+    about 3 cm to share between the toe gaps and the landing margin, and real landings miss
+    the plan by a few cm (the stance foot slips, the passive ankle tilts). Trips are still
+    expected: most are the toe meeting a near face as the foot lifts off or lands close to
+    it, at every obstacle height. The defaults were tuned on seeds 0-7 with Ls up to 0.8 m;
+    at commit 6092bcf they walked 4.8 m in 20 s with 6 trips and a return of +155 per
+    episode there. In the default env (Ls up to 1.0 m) the same seeds give 4.3 m, 5.2 trips
+    and +128 (2026-12-12).
+    """
+
+    name = "obstacle_aware"
+
+    def __init__(
+        self,
+        context: GaitContext,
+        step_length: float = 0.6,
+        clearance: float = 0.12,
+        step_time: float = 1.2,
+        crossing_step_time: float = 1.2,
+        margin: float = 0.02,
+        height_margin: float = 0.04,
+        peak_fraction: float = 0.5,
+        rise_factor: float = 1.0,
+        max_heel_on_top: float = 0.05,
+        toe_margin: float = 0.03,
+        gap_unit: float = 0.02,
+        n_candidates: int = 81,
+        over: str = "gait_library",
+    ) -> None:
+        super().__init__(context)
+        if context.obstacle_depth is None:
+            raise ValueError("obstacle_aware needs an obstacle env (ExopedObstacles-v1)")
+        inner = {"gait_library": GaitLibrary, "scaling": ScalingRule, "constant": None}
+        if over not in inner:
+            raise ValueError(f"over must be one of {sorted(inner)}, got {over!r}")
+        self.over = over
+        self._inner = None if inner[over] is None else inner[over](context)
+        nominal = GaitParams(step_length, clearance, step_time)
+        _check_in_map(nominal, self.action_map)
+        _check_in_map(GaitParams(step_length, clearance, crossing_step_time), self.action_map)
+        _check_numbers(
+            ("margin", margin, 0.0, 0.5),
+            ("height_margin", height_margin, 0.0, 0.2),
+            ("peak_fraction", peak_fraction, 0.1, 1.0),
+            ("rise_factor", rise_factor, 0.0, 10.0),
+            ("max_heel_on_top", max_heel_on_top, 0.0, 0.5),
+            ("toe_margin", toe_margin, 0.0, 0.5),
+            ("gap_unit", gap_unit, 1e-3, 1.0),
+        )
+        if isinstance(n_candidates, bool) or not (
+            isinstance(n_candidates, int) and n_candidates >= 2
+        ):
+            raise ValueError(f"n_candidates must be an integer >= 2, got {n_candidates!r}")
+        self.nominal = nominal
+        self.crossing_step_time = float(crossing_step_time)
+        self.margin = float(margin)
+        self.height_margin = float(height_margin)
+        self.peak_fraction = float(peak_fraction)
+        self.rise_factor = float(rise_factor)
+        self.max_heel_on_top = float(max_heel_on_top)
+        self.toe_margin = float(toe_margin)
+        self.gap_unit = float(gap_unit)
+        low, high = self.action_map.step_length
+        self._half_steps = 0.5 * np.linspace(low, high, n_candidates)  # candidate landings
+
+    def _values(self, observations: np.ndarray, starts: np.ndarray) -> np.ndarray:
+        if observations.shape[1] < OBS_OBSTACLES + 2:
+            raise ValueError(
+                "obstacle_aware needs ExopedObstacles-v1 observations (obstacle readings at "
+                f"index {OBS_OBSTACLES} on), got {observations.shape[1]} values"
+            )
+        return super()._values(observations, starts)
+
+    def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        scales = self.step_length_scales(observations[rows])
+        if self._inner is None:
+            n = self.nominal
+            nominal = np.tile([n.step_length, n.clearance, n.step_time], (rows.size, 1))
+        else:
+            nominal = self._inner._choose(observations, rows)
+        return np.array(
+            [
+                self.plan_stride(observations[i], GaitParams(*nominal[j].tolist()), scales[j])
+                for j, i in enumerate(rows.tolist())
+            ]
+        )
+
+    def obstacles(self, observation: np.ndarray) -> tuple[float, np.ndarray]:
+        """Swing start ``s0`` and obstacles ``(k, 3)`` of (near, far, height), stance frame."""
+        right_swings = observation[OBS_SWING] > 0
+        right_x = observation[OBS_RIGHT_ANKLE_X] * ANKLE_SCALE
+        left_x = observation[OBS_LEFT_ANKLE_X] * ANKLE_SCALE
+        swing_x, stance_x = (right_x, left_x) if right_swings else (left_x, right_x)
+        readings = observation[OBS_OBSTACLES:].reshape(-1, 2)
+        distance = readings[:, 0] * OBSTACLE_DISTANCE_SCALE
+        height = readings[:, 1] * OBSTACLE_HEIGHT_SCALE
+        seen = (height > 1e-6) & (distance < SENSOR_RANGE - 1e-9)
+        near = distance[seen] - stance_x
+        depth = float(self.context.obstacle_depth or 0.0)
+        return swing_x - stance_x, np.stack([near, near + depth, height[seen]], axis=-1)
+
+    def plan_stride(
+        self, observation: np.ndarray, nominal: GaitParams | None = None, scale: float = 1.0
+    ) -> np.ndarray:
+        """(Ls, Hs, ts) for the stride starting now, from one observation.
+
+        ``nominal`` is the stride's gait without obstacles (default: the constant one),
+        ``scale`` the env's step-length scale of this pilot (``step_length_scales``).
+        """
+        s0, obstacles = self.obstacles(observation)
+        nominal = self.nominal if nominal is None else nominal
+        if obstacles.shape[0] == 0 or nominal.step_length <= 0.0:  # nothing to plan; stand
+            return np.array([nominal.step_length, nominal.clearance, nominal.step_time])
+        half = self._half_steps * scale  # candidate landings of this pilot
+        s1 = half  # landing of this stride's swing foot (stance foot at 0)
+        s2 = s1[:, None] + half[None, :]  # next swing: the stance foot, past s1
+        foot = (self.context.toe * scale, self.context.heel * scale)  # this pilot's feet
+        cost1, height1 = self._swing_cost(s0, 0.0, s1, obstacles, nominal.step_length, foot)
+        cost2, _ = self._swing_cost(0.0, s1[:, None], s2, obstacles, nominal.step_length, foot)
+        total = cost1[:, None] + cost2
+        flat = int(np.argmin(total))
+        if not math.isfinite(float(total.flat[flat])):
+            return np.array([nominal.step_length, self.action_map.clearance[1], nominal.step_time])
+        best = int(np.unravel_index(flat, total.shape)[0])
+        ls = 2.0 * float(s1[best])
+        if height1[best] > 0:
+            hs = height1[best] / self.peak_fraction + self.height_margin
+            hs = min(max(hs, nominal.clearance), self.action_map.clearance[1])
+            return np.array([ls, hs, self.crossing_step_time])
+        return np.array([ls, nominal.clearance, nominal.step_time])
+
+    def _swing_cost(
+        self,
+        start: float,
+        stance: float | np.ndarray,
+        landing: np.ndarray,
+        obstacles: np.ndarray,
+        nominal_step: float,
+        foot: tuple[float, float],
+    ) -> tuple[np.ndarray, np.ndarray]:
+        """Cost of swinging a foot from ``start`` to each ``landing`` past the stance foot.
+
+        Returns the cost (inf where infeasible) and the highest obstacle crossed (0 if none),
+        both of the shape of ``landing``.
+        """
+        toe, heel = foot  # m: toe ahead of and heel behind the ankle
+        near, far, h = (obstacles[:, k] for k in range(3))
+        land = landing[..., None]
+        # Swept: ahead of the foot's heel at lift-off and behind its toe at landing.
+        swept = (far > start - heel) & (near < land + toe)
+        start_gap = near - (start + toe)  # toe to near face at lift-off
+        land_gap = land - heel - far  # far face to heel at landing (< 0: heel on the top)
+        # Ahead: the foot lands before the obstacle and will have to cross it from there.
+        ahead = near >= land + toe
+        ahead_gap = near - (land + toe)
+        infeasible = (
+            (swept & (start_gap < 0.0))  # starts over (or on) the obstacle
+            | (swept & (land - heel < near))  # the landing toe would be in the near face
+            | (swept & (land_gap < -self.max_heel_on_top))
+            | (ahead & (ahead_gap < self.toe_margin))  # lands with the toe at the face
+        ).any(axis=-1)
+        rise = np.maximum(self.rise_factor * h - start_gap, 0.0) / self.gap_unit
+        short = np.maximum(self.margin - land_gap, 0.0) / self.gap_unit
+        later = np.maximum(self.rise_factor * h - ahead_gap, 0.0) / self.gap_unit
+        crossing_cost = np.where(swept, rise**2 + short**2, 0.0) + np.where(ahead, later**2, 0.0)
+        height = np.where(swept, h, 0.0).max(axis=-1)
+        step_length = 2.0 * (landing - stance)
+        cost = ((step_length - nominal_step) / 0.1) ** 2 + crossing_cost.sum(axis=-1)
+        return np.where(infeasible, np.inf, cost), height
