@@ -293,13 +293,10 @@ def evaluate(
         env = make_env(env_id, kwargs, max_episode_steps, "rgb_array" if video else None)
     except (ValueError, TypeError) as e:
         raise EvaluationError(f"cannot make {env_id} with {kwargs_source}: {e}") from None
-    # Baselines read the env (action ranges, dt, foot): rebuild them on the evaluation env.
-    for p in loaded:
-        if p.kind == "baseline":
-            p.policy = make_baseline(p.source, env)
-        elif p.residual is not None:  # a residual run acts through its baseline
-            base = make_baseline(p.residual.base, env)
-            p.policy = ResidualPolicy(p.policy, base, p.residual.scale, p.residual.step_time_scale)
+    # Baselines read the env they drive (action ranges, dt, foot): built on the evaluation env
+    models = [p.policy for p in loaded]
+    for p, model in zip(loaded, models, strict=True):
+        p.policy = _policy_on(p, model, env)
     seeds = [seed + i for i in range(episodes)]
     results: dict[str, Any] = {
         "env_id": env_id,
@@ -315,16 +312,16 @@ def evaluate(
     traces: dict[str, EpisodeTrace] = {}
     files: list[Path] = []
     out.mkdir(parents=True, exist_ok=True)
-    for p in loaded:
+    for p, model in zip(loaded, models, strict=True):
         # the metrics: every episode side by side in a batched vector env
         episode_results = run_episodes(
             env_id,
             kwargs,
-            p.policy,
+            None,
             seeds,
             deterministic=deterministic,
             max_episode_steps=max_episode_steps,
-            make_policy=_batch_policy(p),
+            make_policy=lambda venv, p=p, model=model: _policy_on(p, model, venv),
         )
         if plots or video:  # episode 0 once more in the single env, recorded (and rendered)
             render = video_every if video else 0
@@ -374,16 +371,15 @@ def evaluate(
     return Evaluation(results, table, files)
 
 
-def _batch_policy(p: LoadedPolicy) -> Any:
-    """How to build ``p`` on a batch's vector env (baselines read the env they drive)."""
+def _policy_on(p: LoadedPolicy, model: Any, env: Any) -> Any:
+    """``p`` driving ``env`` (a single or a vector env): a baseline, a residual run through
+    its baseline, or the loaded ``model`` itself."""
     if p.kind == "baseline":
-        return lambda venv: make_baseline(p.source, venv)
+        return make_baseline(p.source, env)
     if p.residual is not None:
-        model, residual = p.policy.model, p.residual
-        return lambda venv: ResidualPolicy(
-            model, make_baseline(residual.base, venv), residual.scale, residual.step_time_scale
-        )
-    return None
+        r = p.residual
+        return ResidualPolicy(model, make_baseline(r.base, env), r.scale, r.step_time_scale)
+    return model
 
 
 def _jsonable(data: Any) -> Any:
