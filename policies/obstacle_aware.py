@@ -61,16 +61,11 @@ class ObstacleAwareGait(_StrideHeld):
     the nominal step at the highest clearance.
 
     Geometry makes crossing tight: a foot lands at most ``Ls_max / 2`` ahead of the other,
-    and crossing needs that reach to span the stance foot's toe (0.2 m ahead of the ankle),
-    the obstacle (0.1 m) and the landing heel (0.07 m behind the ankle), about 0.37 m. With
-    Ls up to 0.8 m (``ExopedObstacles-v1`` before its range was widened to 1.0 m) that left
-    about 3 cm to share between the toe gaps and the landing margin, and real landings miss
-    the plan by a few cm (the stance foot slips, the passive ankle tilts). Trips are still
-    expected: most are the toe meeting a near face as the foot lifts off or lands close to
-    it, at every obstacle height. The defaults were tuned on seeds 0-7 with Ls up to 0.8 m;
-    at commit 6092bcf they walked 4.8 m in 20 s with 6 trips and a return of +155 per
-    episode there. In the default env (Ls up to 1.0 m) the same seeds give 4.3 m, 5.2 trips
-    and +128 (2026-12-12).
+    and crossing needs that reach to span the stance foot's toe (0.2 m ahead of the ankle
+    for the 1.75 m reference pilot; feet scale with height), the obstacle (0.1 m) and the
+    landing heel (0.07 m behind the ankle), about 0.37 m; real landings miss the plan by a
+    few cm (the stance foot slips, the passive ankle tilts), so trips remain possible,
+    mostly the toe meeting a near face as the foot lifts off or lands close to it.
     """
 
     name = "obstacle_aware"
