@@ -101,6 +101,7 @@ class ExopedVectorEnv(VectorEnv):
         self.dt = self.core.dt
         self.model = self.core.model
         self.index = self.core.index
+        self.pilot = self.core.pilot  # the base model's pilot
         self.drive = self.core.drive
         if self.core.obstacles is not None:  # m, for baselines that plan steps
             self.obstacle_depth = self.core.obstacles.depth

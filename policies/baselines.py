@@ -92,8 +92,11 @@ class GaitContext:
         action_map, dt, model, index = (attr(n) for n in ("action_map", "dt", "model", "index"))
         if action_map is None or dt is None or model is None or index is None:
             raise ValueError("GaitContext.from_env needs an Exoped env (action_map, dt, model)")
-        toe = float(model.site_pos[index.toe_sites[0], 0])
-        heel = float(-model.site_pos[index.heel_sites[0], 0])
+        # the model is that of the env's base pilot; feet scale with height: the reference's
+        pilot = attr("pilot")
+        scale = 1.0 if pilot is None else step_length_scale(pilot.height)
+        toe = float(model.site_pos[index.toe_sites[0], 0]) / scale
+        heel = float(-model.site_pos[index.heel_sites[0], 0]) / scale
         depth = attr("obstacle_depth")
         structure = attr("observation_structure")
         return cls(
