@@ -13,7 +13,7 @@ import numpy as np
 
 from exoped_env.core import planner
 from exoped_env.core.experiments import SCHEDULES, params_at
-from exoped_env.core.gait import GaitGenerator, GaitSample, PeakMode
+from exoped_env.core.gait import GaitGenerator, GaitSample
 
 FIGURE_DT = 0.001  # s, step of the closed-loop planner runs
 
@@ -117,23 +117,18 @@ class GaitRun(NamedTuple):
     sample: GaitSample
 
 
-def gait_run(
-    experiment: str,
-    thigh: float,
-    shank: float,
-    peak_mode: PeakMode = "exact",
-    dt: float = FIGURE_DT,
-) -> GaitRun:
-    """Run experiment ``"experiment1"`` or ``"experiment2"`` through the generator."""
+def gait_run(experiment: str, gait: GaitGenerator, dt: float = FIGURE_DT) -> GaitRun:
+    """Run experiment ``"experiment1"`` or ``"experiment2"`` through the generator ``gait``
+    (its legs and peak mode), from its reset: feet together, standing."""
     schedule, duration = SCHEDULES[experiment]
-    gen = GaitGenerator(thigh, shank, peak_mode=peak_mode)
+    gait.reset()
     n = int(round(duration / dt))
     samples = []
     params = np.zeros((n, 3))
     for i in range(n):
         p = params_at(schedule, i * dt)
         params[i] = (p.step_length, p.clearance, p.step_time)
-        samples.append(gen.step(dt, p))
+        samples.append(gait.step(dt, p))
     stacked = GaitSample(*(np.stack(field) for field in zip(*samples, strict=True)))
     return GaitRun(stacked.time, params, stacked)
 
@@ -159,6 +154,18 @@ class SimulatedRun(NamedTuple):
     fell: bool
 
 
+#: SimulatedRun field -> the env's tick field it logs
+_LOGGED = {
+    "time": "time",
+    "reference": "joint_reference",
+    "measured": "joint_position",
+    "torque": "torque",
+    "current": "current",
+    "planned": "planned_position",
+    "pelvis": "pelvis",
+    "winding_temperature": "winding_temperature",
+}
+
 #: The paper's setting: one pilot (the model's 1.75 m, 75 kg), no speed command, a still start
 PAPER_TASK = {"pilot_height": 1.75, "speed_command_range": None, "reset_noise_scale": 0.0}
 
@@ -166,41 +173,39 @@ PAPER_TASK = {"pilot_height": 1.75, "speed_command_range": None, "reset_noise_sc
 def simulate_experiment(experiment: str, **env_kwargs) -> SimulatedRun:
     """Drive ``Exoped-v1`` through an experiment's schedule, one action per control tick.
 
-    The env is ``PAPER_TASK`` updated by ``env_kwargs``.
+    The env is ``PAPER_TASK`` updated by ``env_kwargs``; the run ends with the schedule or
+    at a fall.
     """
     import gymnasium as gym
 
     import exoped_env  # noqa: F401  (registers the ids)
+    from exoped_env.rollout import Step, TickLog, rollout
 
     schedule, duration = SCHEDULES[experiment]
     env = gym.make("Exoped-v1", **{**PAPER_TASK, **env_kwargs})
     u = env.unwrapped
-    env.reset(seed=0)
-    logs: dict[str, list[np.ndarray]] = {k: [] for k in SimulatedRun._fields[:9]}
+    params = [params_at(schedule, i * u.dt) for i in range(int(round(duration / u.dt)))]
+    actions = iter(
+        [np.clip(u.action_map.to_action(p, u.step_length_scale), -1.0, 1.0) for p in params]
+    )
+    log = TickLog(_LOGGED.values())
+    tiled: list[np.ndarray] = []
     fell = False
-    for i in range(int(round(duration / u.dt))):
-        p = params_at(schedule, i * u.dt)
-        action = np.clip(u.action_map.to_action(p, u.step_length_scale), -1.0, 1.0)
-        _, _, terminated, _, _ = env.step(action)
+
+    def on_step(step: Step) -> None:
+        nonlocal fell
         tick = u.last_tick
-        logs["time"].append(tick.time)
-        logs["params"].append(
-            np.tile([p.step_length, p.clearance, p.step_time], (len(tick.time), 1))
-        )
-        logs["reference"].append(tick.joint_reference)
-        logs["measured"].append(tick.joint_position)
-        logs["torque"].append(tick.torque)
-        logs["current"].append(tick.current)
-        logs["planned"].append(tick.planned_position)
-        logs["pelvis"].append(tick.pelvis)
-        logs["winding_temperature"].append(tick.winding_temperature)
-        if terminated:
-            fell = True
-            break
+        log.add(tick)
+        p = params[step.tick]
+        tiled.append(np.tile([p.step_length, p.clearance, p.step_time], (len(tick.time), 1)))
+        fell = bool(step.terminated[0])
+
+    rollout(env, lambda obs, starts: next(actions), 0, on_step, max_ticks=len(params))
     env.close()
-    arrays = {k: np.concatenate(v) for k, v in logs.items()}
+    logged = log.arrays()
     return SimulatedRun(
-        **arrays,
+        params=np.concatenate(tiled),
+        **{field: logged[name] for field, name in _LOGGED.items()},
         torque_limit=u.index.torque_limit.copy(),
         continuous_torque=u.drive.continuous_torque,
         fell=fell,

@@ -5,6 +5,8 @@ vector env (``gym.make_vec``, one batched tick for all of them) until it ends, a
 each episode from the tick's ``info`` (``METRICS``). Env ``i`` of the batch equals a single
 env reset with ``seeds[i]`` bit for bit for the same actions; a model's actions on a batch
 of observations may differ from its actions on one observation in the last float bits.
+``run_episode`` runs one episode in a single env and can record and render it. Both step
+through ``exoped_env.rollout``, the one episode loop.
 """
 
 from __future__ import annotations
@@ -15,6 +17,8 @@ from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
+
+from exoped_env.rollout import Act, Step, TickLog, rollout
 
 #: Metric -> (unit, description), in table order.
 METRICS: dict[str, tuple[str, str]] = {
@@ -77,7 +81,7 @@ def run_episodes(
         )
         try:
             chosen = policy if make_policy is None else make_policy(venv)
-            results += _run_batch(venv, chosen, chunk, deterministic)
+            results += measure(venv, acting(chosen, deterministic), chunk)
         finally:
             venv.close()
     return results
@@ -135,6 +139,17 @@ class EpisodeMeter:
         """Envs ``done`` ended their episode this tick (``terminated``: not by the time limit)."""
         self.terminated[done] = np.asarray(terminated)[done]
 
+    def observe(self, step: Step) -> None:
+        """One step of ``exoped_env.rollout``: ``add`` its live envs, ``end`` those done."""
+        self.add(step.live, step.reward, step.info)
+        self.end(step.done, step.terminated)
+
+    @classmethod
+    def of(cls, env: Any) -> EpisodeMeter:
+        """A meter for the envs of ``env`` (a single env: N = 1, or an Exoped vector env)."""
+        core = env.unwrapped.core
+        return cls(core.n_envs, core.dt, core.drive.continuous_torque, core.command is not None)
+
     def results(self, seeds: Sequence[int]) -> list[EpisodeResult]:
         s = self.sums
         distance = self.x - self.x0
@@ -165,22 +180,96 @@ class EpisodeMeter:
         return out
 
 
-def _run_batch(
-    venv: Any, policy: Any, seeds: list[int], deterministic: bool
+def acting(policy: Any, deterministic: bool = True) -> Act:
+    """``policy``'s SB3 ``predict`` as ``exoped_env.rollout``'s ``act``."""
+
+    def act(observation: np.ndarray, starts: np.ndarray) -> np.ndarray:
+        return policy.predict(observation, episode_start=starts, deterministic=deterministic)[0]
+
+    return act
+
+
+def measure(
+    venv: Any, act: Act, seeds: list[int], max_ticks: int | None = None
 ) -> list[EpisodeResult]:
-    n = len(seeds)
-    core = venv.unwrapped.core
-    meter = EpisodeMeter(n, core.dt, core.drive.continuous_torque, core.command is not None)
-    obs, info = venv.reset(seed=seeds)
-    meter.start(info["x_position"])
-    live = np.ones(n, dtype=bool)
-    starts = np.ones(n, dtype=bool)
-    while live.any():
-        actions, _ = policy.predict(obs, episode_start=starts, deterministic=deterministic)
-        starts = np.zeros(n, dtype=bool)
-        obs, reward, terminated, truncated, info = venv.step(actions)
-        meter.add(live, reward, info)
-        done = live & (terminated | truncated)
-        meter.end(done, terminated)
-        live = live & ~done
+    """Episode ``i`` of ``seeds`` in env ``i`` of ``venv``, measured (``max_ticks``: at most
+    that many ticks; envs still walking then have not terminated)."""
+    meter = EpisodeMeter.of(venv)
+    rollout(
+        venv,
+        act,
+        seeds,
+        meter.observe,
+        on_reset=lambda info: meter.start(info["x_position"]),
+        max_ticks=max_ticks,
+    )
     return meter.results(seeds)
+
+
+class EpisodeTrace(NamedTuple):
+    """Time series of one episode, for the paper-style plots.
+
+    Tick arrays have one row per control tick (``tick_time`` = its start), substep arrays
+    one row per physics substep (joint columns: right hip, right knee, left hip, left knee).
+    """
+
+    tick_time: np.ndarray  # s
+    params: np.ndarray  # (n, 3) Ls (m), Hs (m), ts (s) in force
+    time: np.ndarray  # s, substeps
+    planned_position: np.ndarray  # (m, 6) m, gait.COORDINATES
+    joint_reference: np.ndarray  # (m, 4) rad
+    joint_position: np.ndarray  # (m, 4) rad
+    torque: np.ndarray  # (m, 4) N m
+    current: np.ndarray  # (m, 4) A
+    pelvis: np.ndarray  # (m, 2) world x, z, m
+
+
+def run_episode(
+    env: gym.Env,
+    policy: Any,
+    seed: int,
+    *,
+    deterministic: bool = True,
+    record: bool = False,
+    render_every: int = 0,
+) -> tuple[EpisodeResult, EpisodeTrace | None, list[np.ndarray]]:
+    """Run one episode of a single env from ``env.reset(seed=seed)`` to its end.
+
+    ``record`` keeps the time series (``EpisodeTrace``); ``render_every > 0`` renders every
+    that many ticks (the env must have ``render_mode="rgb_array"``).
+    """
+    dt = env.unwrapped.dt
+    meter = EpisodeMeter.of(env)
+    log = TickLog(EpisodeTrace._fields[2:])
+    per_tick: list[list[float]] = []
+    frames = []
+
+    def on_reset(info: Mapping[str, np.ndarray]) -> None:
+        meter.start(info["x_position"])
+        if render_every > 0:
+            frames.append(env.render())
+
+    def on_step(step: Step) -> None:
+        meter.observe(step)
+        if record:
+            log.add(env.unwrapped.last_tick)
+            per_tick.append([step.info[k][0] for k in ("step_length", "clearance", "step_time")])
+        if render_every > 0 and (step.tick + 1) % render_every == 0:
+            frames.append(env.render())
+
+    length = rollout(env, acting(policy, deterministic), seed, on_step, on_reset=on_reset)
+    trace = None
+    if record:
+        tick_time = dt * np.arange(length, dtype=np.float64)
+        trace = EpisodeTrace(tick_time, np.array(per_tick), **log.arrays())
+    return meter.results([seed])[0], trace, frames
+
+
+def summarize(results: Sequence[EpisodeResult]) -> dict[str, dict[str, float]]:
+    """Mean and (population) standard deviation of each metric over episodes."""
+    out = {}
+    for name in METRICS:
+        values = np.array([r.metrics[name] for r in results], dtype=np.float64)
+        out[name] = {"mean": float(values.mean()), "std": float(values.std())}
+    out["fell"]["count"] = float(sum(r.metrics["fell"] for r in results))
+    return out

@@ -24,91 +24,17 @@ import gymnasium as gym
 import numpy as np
 
 from exoped_rl.config import ConfigError, check_env_kwargs
-from exoped_rl.episodes import METRICS, EpisodeMeter, EpisodeResult, run_episodes
+from exoped_rl.episodes import (  # noqa: F401  (run_episode, EpisodeResult: re-exported)
+    METRICS,
+    EpisodeResult,
+    EpisodeTrace,
+    run_episode,
+    run_episodes,
+    summarize,
+)
 from exoped_rl.loading import EvaluationError, LoadedPolicy, resolve_policy
 from exoped_rl.residual import ResidualPolicy
 from policies import make_baseline
-
-
-class EpisodeTrace(NamedTuple):
-    """Time series of one episode, for the paper-style plots.
-
-    Tick arrays have one row per control tick (``tick_time`` = its start), substep arrays
-    one row per physics substep (joint columns: right hip, right knee, left hip, left knee).
-    """
-
-    tick_time: np.ndarray  # s
-    params: np.ndarray  # (n, 3) Ls (m), Hs (m), ts (s) in force
-    time: np.ndarray  # s, substeps
-    planned_position: np.ndarray  # (m, 6) m, gait.COORDINATES
-    joint_reference: np.ndarray  # (m, 4) rad
-    joint_position: np.ndarray  # (m, 4) rad
-    torque: np.ndarray  # (m, 4) N m
-    current: np.ndarray  # (m, 4) A
-    pelvis: np.ndarray  # (m, 2) world x, z, m
-
-
-# ---------------------------------------------------------------------------------- episodes
-def run_episode(
-    env: gym.Env,
-    policy: Any,
-    seed: int,
-    *,
-    deterministic: bool = True,
-    record: bool = False,
-    render_every: int = 0,
-) -> tuple[EpisodeResult, EpisodeTrace | None, list[np.ndarray]]:
-    """Run one episode from ``env.reset(seed=seed)`` to its end.
-
-    ``record`` keeps the time series (``EpisodeTrace``); ``render_every > 0`` renders every
-    that many ticks (the env must have ``render_mode="rgb_array"``).
-    """
-    base = env.unwrapped
-    obs, info = env.reset(seed=seed)
-    meter = EpisodeMeter(1, base.dt, base.drive.continuous_torque, base.core.command is not None)
-    meter.start(np.array([info["x_position"]]))
-    live = np.ones(1, dtype=bool)
-    ticks: dict[str, list[np.ndarray]] = {k: [] for k in EpisodeTrace._fields}
-    frames = []
-    if render_every > 0:
-        frames.append(env.render())
-    start, length = True, 0
-    while True:
-        action, _ = policy.predict(
-            obs, episode_start=np.array([start]), deterministic=deterministic
-        )
-        start = False
-        obs, reward, terminated, truncated, info = env.step(action)
-        length += 1
-        meter.add(live, np.array([reward]), {k: np.asarray(v)[None] for k, v in info.items()})
-        if record:
-            tick = base.last_tick
-            ticks["tick_time"].append(np.array([(length - 1) * base.dt]))
-            ticks["params"].append(
-                np.array([[info["step_length"], info["clearance"], info["step_time"]]])
-            )
-            for name in EpisodeTrace._fields[2:]:
-                ticks[name].append(getattr(tick, name))
-        if render_every > 0 and length % render_every == 0:
-            frames.append(env.render())
-        if terminated or truncated:
-            meter.end(live, np.array([terminated]))
-            break
-    trace = None
-    if record:
-        trace = EpisodeTrace(*(np.concatenate(ticks[name]) for name in EpisodeTrace._fields))
-    return meter.results([seed])[0], trace, frames
-
-
-def summarize(results: Sequence[EpisodeResult]) -> dict[str, dict[str, float]]:
-    """Mean and (population) standard deviation of each metric over episodes."""
-    out = {}
-    for name in METRICS:
-        values = np.array([r.metrics[name] for r in results], dtype=np.float64)
-        out[name] = {"mean": float(values.mean()), "std": float(values.std())}
-    out["fell"]["count"] = float(sum(r.metrics["fell"] for r in results))
-    return out
-
 
 # ---------------------------------------------------------------------------------- tables
 _TABLE = (
@@ -300,7 +226,7 @@ def evaluate(
     seeds = [seed + i for i in range(episodes)]
     results: dict[str, Any] = {
         "env_id": env_id,
-        "env_kwargs": _jsonable(kwargs),
+        "env_kwargs": json.loads(json.dumps(kwargs)),  # plain data
         "env_kwargs_source": kwargs_source,
         "episodes": episodes,
         "seeds": seeds,
@@ -380,14 +306,6 @@ def _policy_on(p: LoadedPolicy, model: Any, env: Any) -> Any:
         r = p.residual
         return ResidualPolicy(model, make_baseline(r.base, env), r.scale, r.step_time_scale)
     return model
-
-
-def _jsonable(data: Any) -> Any:
-    if isinstance(data, Mapping):
-        return {str(k): _jsonable(v) for k, v in data.items()}
-    if isinstance(data, list | tuple):
-        return [_jsonable(v) for v in data]
-    return data
 
 
 def write_plots(

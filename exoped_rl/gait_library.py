@@ -31,8 +31,10 @@ BMI = 24.0  # kg/m^2
 def evaluate_grid(
     height: float, gaits: Sequence[tuple[float, float, float]], ticks: int = 1000, seed: int = 0
 ) -> list[dict[str, float]]:
-    """One episode of each constant gait for a pilot of ``height`` (m), all in one batch."""
+    """One episode of ``ticks`` of each constant gait for a pilot of ``height`` (m), all in
+    one batch (``fell``: ended early; what a gait that fell measured stops with its fall)."""
     from exoped_env.vector import ExopedVectorEnv
+    from exoped_rl.episodes import measure
 
     n = len(gaits)
     venv = ExopedVectorEnv(
@@ -45,30 +47,19 @@ def evaluate_grid(
     )
     values = np.array(gaits, dtype=np.float64)
     actions = np.clip(venv.action_map.to_action(values, venv.core.step_length_scale), -1.0, 1.0)
-    venv.reset(seed=seed)
-    x0 = venv.core.physics.qpos[:, venv.core.index.root_qpos[0]].copy()
-    alive = np.ones(n, dtype=bool)
-    torque_sq, energy, x = np.zeros((n, 4)), np.zeros(n), x0.copy()
-    for _ in range(ticks):
-        _, _, terminated, _, info = venv.step(actions)
-        live = alive & ~terminated
-        torque_sq[live] += info["joint_torque_sq"][live]
-        energy[live] += info["electrical_power"][live] * venv.dt
-        x[live] = info["x_position"][live]
-        alive &= ~terminated
-    rating = venv.core.drive.continuous_torque
-    ratio = np.sqrt(torque_sq / ticks).max(axis=1) / rating
+    results = measure(venv, lambda obs, starts: actions, [seed + i for i in range(n)], ticks)
+    venv.close()
     return [
         {
             "step_length": g[0],
             "clearance": g[1],
             "step_time": g[2],
-            "fell": bool(not alive[i]),
-            "speed": float((x[i] - x0[i]) / (ticks * venv.dt)),
-            "torque_ratio": float(ratio[i]),
-            "energy": float(energy[i]),
+            "fell": r.terminated,
+            "speed": r.metrics["mean_speed"],
+            "torque_ratio": max(r.metrics["hip_torque_ratio"], r.metrics["knee_torque_ratio"]),
+            "energy": r.metrics["energy"],
         }
-        for i, g in enumerate(gaits)
+        for g, r in zip(gaits, results, strict=True)
     ]
 
 

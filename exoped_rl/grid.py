@@ -22,7 +22,7 @@ from typing import Any, Literal, NamedTuple
 import numpy as np
 
 from exoped_rl.config import ConfigError, check_env_kwargs
-from exoped_rl.evaluation import METRICS, run_episode, summarize
+from exoped_rl.episodes import METRICS, run_episodes, summarize
 
 Objective = Literal["return", "distance", "mean_speed"]
 OBJECTIVES: tuple[str, ...] = ("return", "distance", "mean_speed")
@@ -67,15 +67,18 @@ def policy_spec(step_length: float, clearance: float, step_time: float) -> str:
 
 
 def _cell(args: tuple[str, dict[str, Any], int | None, tuple[float, float, float], list[int]]):
-    """Worker: evaluate one constant gait on the given seeds."""
-    from exoped_rl.envs import make_env
+    """Worker: evaluate one constant gait on the given seeds, as ``evaluate`` would."""
     from policies import ConstantGait, GaitContext
 
     env_id, kwargs, max_steps, (ls, hs, ts), seeds = args
-    env = make_env(env_id, kwargs, max_steps)
-    policy = ConstantGait(GaitContext.from_env(env), ls, hs, ts)
-    results = [run_episode(env, policy, s)[0] for s in seeds]
-    env.close()
+    results = run_episodes(
+        env_id,
+        kwargs,
+        None,
+        seeds,
+        max_episode_steps=max_steps,
+        make_policy=lambda venv: ConstantGait(GaitContext.from_env(venv), ls, hs, ts),
+    )
     return summarize(results)
 
 

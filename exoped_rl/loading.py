@@ -50,12 +50,12 @@ class LoadedPolicy:
     residual: Any = None  # a run's ResidualConfig: the model corrects that baseline
 
 
-class NormalizedModel:
-    """An SB3 model with the VecNormalize statistics it was trained with: ``predict``
-    normalises the observations first, as the training env did."""
+class ModelWrapper:
+    """A model's ``predict`` (SB3's signature) with its observations or its actions changed
+    on the way: subclasses override ``_observation`` and ``_action``."""
 
-    def __init__(self, model: Any, normalizer: Any | None) -> None:
-        self.model, self.normalizer = model, normalizer
+    def __init__(self, model: Any) -> None:
+        self.model = model
 
     def predict(
         self,
@@ -64,12 +64,36 @@ class NormalizedModel:
         episode_start: np.ndarray | None = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        obs = np.asarray(observation)
-        if self.normalizer is not None:
-            obs = self.normalizer.normalize_obs(obs)
-        return self.model.predict(
-            obs, state=state, episode_start=episode_start, deterministic=deterministic
+        action, state = self.model.predict(
+            self._observation(observation),
+            state=state,
+            episode_start=episode_start,
+            deterministic=deterministic,
         )
+        return self._action(observation, action, episode_start), state
+
+    def _observation(self, observation: np.ndarray) -> np.ndarray:
+        """What the model sees of ``observation``."""
+        return observation
+
+    def _action(
+        self, observation: np.ndarray, action: np.ndarray, episode_start: np.ndarray | None
+    ) -> np.ndarray:
+        """What the env gets of the model's ``action`` on ``observation``."""
+        return action
+
+
+class NormalizedModel(ModelWrapper):
+    """An SB3 model with the VecNormalize statistics it was trained with: ``predict``
+    normalises the observations first, as the training env did."""
+
+    def __init__(self, model: Any, normalizer: Any | None) -> None:
+        super().__init__(model)
+        self.normalizer = normalizer
+
+    def _observation(self, observation: np.ndarray) -> np.ndarray:
+        obs = np.asarray(observation)
+        return obs if self.normalizer is None else self.normalizer.normalize_obs(obs)
 
 
 # ---------------------------------------------------------------------------------- loading

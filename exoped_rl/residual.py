@@ -21,31 +21,28 @@ wraps a trained model for evaluation on the plain env. Both call :func:`compose`
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 
+from exoped_env.core.checks import check_number
+from exoped_rl.loading import ModelWrapper
 from policies import make_baseline
 
 MAX_SCALE = 2.0  # a residual of scale 2 can reach any action from any baseline action
 
 
-def check_scale(scale: Any) -> float:
+def check_scale(scale: Any, name: str = "residual scale") -> float:
     """The residual scale as a float in (0, MAX_SCALE], or ValueError naming it."""
-    if isinstance(scale, bool) or not isinstance(scale, int | float):
-        raise ValueError(f"residual scale must be a number in (0, {MAX_SCALE}], got {scale!r}")
-    if not (math.isfinite(scale) and 0.0 < scale <= MAX_SCALE):
-        raise ValueError(f"residual scale must be in (0, {MAX_SCALE}], got {scale!r}")
-    return float(scale)
+    return check_number(name, scale, 0.0, MAX_SCALE, low_open=True)
 
 
 def scales(scale: float, step_time_scale: float | None = None) -> np.ndarray:
     """The per-action scale (Ls, Hs, ts): ``scale`` everywhere unless ``step_time_scale``."""
     s = check_scale(scale)
-    st = s if step_time_scale is None else check_scale(step_time_scale)
+    st = s if step_time_scale is None else check_scale(step_time_scale, "residual step_time_scale")
     return np.array([s, s, st])
 
 
@@ -58,7 +55,20 @@ def compose(base: np.ndarray, residual: np.ndarray, scale: float | np.ndarray) -
     return np.where(finite, np.clip(out, -1.0, 1.0), out).astype(np.float32)
 
 
-class ResidualAction(gym.Wrapper):
+class _OnBaseline:
+    """What both residual wrappers hold: the baseline (built on the env they wrap), its
+    spec, the per-action scale and the last observation."""
+
+    def _set_baseline(
+        self, env: Any, base: str, scale: float, step_time_scale: float | None
+    ) -> None:
+        self.scale = scales(scale, step_time_scale)
+        self.base_spec = base
+        self.base = make_baseline(base, env)
+        self._obs: np.ndarray | None = None
+
+
+class ResidualAction(_OnBaseline, gym.Wrapper):
     """The agent's action is a correction of ``base``'s (a baseline spec of ``policies``).
 
     ``info["base_action"]`` holds the baseline's action of each step.
@@ -68,10 +78,7 @@ class ResidualAction(gym.Wrapper):
         self, env: gym.Env, base: str, scale: float, step_time_scale: float | None = None
     ) -> None:
         super().__init__(env)
-        self.scale = scales(scale, step_time_scale)
-        self.base_spec = base
-        self.base = make_baseline(base, env)
-        self._obs: np.ndarray | None = None
+        self._set_baseline(env, base, scale, step_time_scale)
         self._start = True
 
     def reset(self, **kwargs: Any) -> tuple[np.ndarray, dict[str, Any]]:
@@ -90,30 +97,24 @@ class ResidualAction(gym.Wrapper):
         return obs, reward, terminated, truncated, info
 
 
-class ResidualPolicy:
+class ResidualPolicy(ModelWrapper):
     """A trained residual model and its baseline as one policy with SB3's ``predict()``."""
 
     def __init__(
         self, model: Any, base: Any, scale: float, step_time_scale: float | None = None
     ) -> None:
-        self.model, self.base = model, base
+        super().__init__(model)
+        self.base = base
         self.scale = scales(scale, step_time_scale)
 
-    def predict(
-        self,
-        observation: np.ndarray,
-        state: Any = None,
-        episode_start: np.ndarray | None = None,
-        deterministic: bool = True,
-    ) -> tuple[np.ndarray, Any]:
+    def _action(
+        self, observation: np.ndarray, action: np.ndarray, episode_start: np.ndarray | None
+    ) -> np.ndarray:
         base, _ = self.base.predict(observation, episode_start=episode_start)
-        residual, state = self.model.predict(
-            observation, state=state, episode_start=episode_start, deterministic=deterministic
-        )
-        return compose(base, residual, self.scale), state
+        return compose(base, action, self.scale)
 
 
-class ResidualVecEnv(VecEnvWrapper):
+class ResidualVecEnv(_OnBaseline, VecEnvWrapper):
     """``ResidualAction`` for a whole SB3 ``VecEnv``: the baseline sees the batch of
     observations and the agent's actions correct its actions, env by env."""
 
@@ -121,10 +122,7 @@ class ResidualVecEnv(VecEnvWrapper):
         self, venv: VecEnv, base: str, scale: float, step_time_scale: float | None = None
     ) -> None:
         super().__init__(venv)
-        self.scale = scales(scale, step_time_scale)
-        self.base_spec = base
-        self.base = make_baseline(base, venv)
-        self._obs: np.ndarray | None = None
+        self._set_baseline(venv, base, scale, step_time_scale)
         self._starts = np.ones(venv.num_envs, dtype=bool)
 
     def reset(self) -> np.ndarray:

@@ -18,7 +18,6 @@ Observation indices used here are those documented in ``exoped_env.env.ExopedEnv
 from __future__ import annotations
 
 import json
-import math
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +26,7 @@ import numpy as np
 
 from exoped_env.batch_env import BASE_OBSERVATION, N_BASE_OBS, obstacle_observation
 from exoped_env.core.actions import ActionMap, step_length_scale
+from exoped_env.core.checks import check_number, check_positive
 from exoped_env.core.experiments import SCHEDULES, Schedule, params_at
 from exoped_env.core.gait import GaitParams
 
@@ -43,6 +43,11 @@ OBSTACLE_DISTANCE_SCALE = _OBSTACLE["obstacle_0_distance"].scale[0]  # m
 OBSTACLE_HEIGHT_SCALE = _OBSTACLE["obstacle_0_height"].scale[0]  # m
 SENSOR_RANGE = 3.0  # m: the distance reported when no obstacle is seen
 PILOT_HEIGHT_LIMITS = (1.4, 2.1)  # m: the heights the env accepts
+
+#: Without a speed command or a pilot height in the observation, the baselines walk at
+#: ``NOMINAL_SPEED`` for a pilot of ``REFERENCE_HEIGHT`` (the model's reference pilot).
+NOMINAL_SPEED = 0.25  # m/s
+REFERENCE_HEIGHT = 1.75  # m
 
 #: The constant gait a prototype walked with (about 0.18 m/s; ``docs/paper.md``).
 DEFAULT_CONSTANT_GAIT = GaitParams(step_length=0.6, clearance=0.1, step_time=1.2)
@@ -70,12 +75,9 @@ class GaitContext:
     def __post_init__(self) -> None:
         if not isinstance(self.action_map, ActionMap):
             raise ValueError(f"action_map must be an ActionMap, got {type(self.action_map)}")
-        for name in ("dt", "toe", "heel"):
-            value = getattr(self, name)
-            if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
-                raise ValueError(f"{name} must be a finite number >= 0, got {value!r}")
-        if self.dt <= 0:
-            raise ValueError(f"dt must be > 0 s, got {self.dt!r}")
+        check_positive("dt", self.dt, "s")
+        for name in ("toe", "heel"):
+            check_positive(name, getattr(self, name), "m", allow_zero=True)
 
     @classmethod
     def from_env(cls, env: Any) -> GaitContext:
@@ -126,13 +128,20 @@ class BaselinePolicy:
         self._n: int | None = None
         self._pilot_height_field = (context.observation_structure or {}).get("pilot_height")
 
+    def observed_heights(self, observations: np.ndarray) -> np.ndarray | None:
+        """Pilot heights (m) ``(n,)`` read from a batch of observations, kept inside the
+        range a pilot model can have; None if the observation has none."""
+        f = self._pilot_height_field
+        if f is None:
+            return None
+        observed = observations[:, f.index.start] * f.scale[0]
+        return np.clip(np.nan_to_num(observed, nan=PILOT_HEIGHT_LIMITS[0]), *PILOT_HEIGHT_LIMITS)
+
     def step_length_scales(self, observations: np.ndarray) -> np.ndarray:
         """The env's per-pilot scale of the step-length range, ``(n,)``, from the observed
         pilot height (1 if the observation has none)."""
-        f = self._pilot_height_field
-        if f is None:
-            return np.ones(observations.shape[0])
-        return step_length_scale(_pilot_heights(observations[:, f.index.start] * f.scale[0]))
+        heights = self.observed_heights(observations)
+        return np.ones(observations.shape[0]) if heights is None else step_length_scale(heights)
 
     def reset(self) -> None:
         """Forget all per-environment state (the next call starts new episodes everywhere)."""
@@ -272,43 +281,22 @@ class _PilotAndCommand(_StrideHeld):
 
     def __init__(self, context: GaitContext, nominal_speed: float, pilot_height: float) -> None:
         super().__init__(context)
-        _check_numbers(
-            ("nominal_speed", nominal_speed, 0.0, 1.0),
-            ("pilot_height", pilot_height, 1.4, 2.1),
-        )
-        self.nominal_speed = float(nominal_speed)
-        self.pilot_height = float(pilot_height)
-        structure = context.observation_structure or {}
-        self._command = structure.get("speed_command")
-        self._height = structure.get("pilot_height")
+        self.nominal_speed = check_number("nominal_speed", nominal_speed, 0.0, 1.0, "m/s")
+        self.pilot_height = check_number("pilot_height", pilot_height, *PILOT_HEIGHT_LIMITS, "m")
+        self._command = (context.observation_structure or {}).get("speed_command")
 
     def _pilot_and_command(
         self, observations: np.ndarray, rows: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray]:
         """Pilot heights (m) and commanded speeds (m/s) of the envs ``rows``."""
-        if self._height is None:
+        heights = self.observed_heights(observations[rows])
+        if heights is None:
             heights = np.full(rows.size, self.pilot_height)
-        else:
-            heights = _pilot_heights(
-                observations[rows, self._height.index.start] * self._height.scale[0]
-            )
         if self._command is None:
             speeds = np.full(rows.size, self.nominal_speed)
         else:
             speeds = observations[rows, self._command.index.start] * self._command.scale[0]
         return heights, speeds
-
-
-def _check_numbers(*checks: tuple[str, Any, float, float]) -> None:
-    """Fail, naming the parameter and its range, unless each value is a number in range."""
-    for name, value, low, high in checks:
-        if isinstance(value, bool) or not (isinstance(value, int | float) and low <= value <= high):
-            raise ValueError(f"{name} must be in [{low}, {high}], got {value!r}")
-
-
-def _pilot_heights(observed: np.ndarray) -> np.ndarray:
-    """Observed pilot heights (m), kept inside the range a pilot model can have."""
-    return np.clip(np.nan_to_num(observed, nan=PILOT_HEIGHT_LIMITS[0]), *PILOT_HEIGHT_LIMITS)
 
 
 def _check_in_map(params: GaitParams, action_map: ActionMap) -> None:
@@ -345,13 +333,12 @@ class ScalingRule(_PilotAndCommand):
         context: GaitContext,
         step_fraction: float = 0.9,
         clearance: float = 0.1,
-        nominal_speed: float = 0.25,
-        pilot_height: float = 1.75,
+        nominal_speed: float = NOMINAL_SPEED,
+        pilot_height: float = REFERENCE_HEIGHT,
     ) -> None:
         super().__init__(context, nominal_speed, pilot_height)
-        _check_numbers(("step_fraction", step_fraction, 0.0, 1.2))
+        self.step_fraction = check_number("step_fraction", step_fraction, 0.0, 1.2)
         _check_in_map(GaitParams(0.0, clearance, self.action_map.step_time[1]), self.action_map)
-        self.step_fraction = float(step_fraction)
         self.clearance = float(clearance)
 
     def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -394,8 +381,8 @@ class GaitLibrary(_PilotAndCommand):
     def __init__(
         self,
         context: GaitContext,
-        nominal_speed: float = 0.25,
-        pilot_height: float = 1.75,
+        nominal_speed: float = NOMINAL_SPEED,
+        pilot_height: float = REFERENCE_HEIGHT,
         library: str | None = None,
     ) -> None:
         super().__init__(context, nominal_speed, pilot_height)

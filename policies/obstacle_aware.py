@@ -10,9 +10,11 @@ import math
 
 import numpy as np
 
+from exoped_env.core.checks import check_number
 from exoped_env.core.gait import GaitParams
 from policies.baselines import (
     ANKLE_SCALE,
+    DEFAULT_CONSTANT_GAIT,
     OBS_LEFT_ANKLE_X,
     OBS_OBSTACLES,
     OBS_RIGHT_ANKLE_X,
@@ -24,7 +26,6 @@ from policies.baselines import (
     GaitLibrary,
     ScalingRule,
     _check_in_map,
-    _check_numbers,
     _StrideHeld,
 )
 
@@ -73,9 +74,9 @@ class ObstacleAwareGait(_StrideHeld):
     def __init__(
         self,
         context: GaitContext,
-        step_length: float = 0.6,
+        step_length: float = DEFAULT_CONSTANT_GAIT.step_length,
         clearance: float = 0.12,
-        step_time: float = 1.2,
+        step_time: float = DEFAULT_CONSTANT_GAIT.step_time,
         crossing_step_time: float = 1.2,
         margin: float = 0.02,
         height_margin: float = 0.04,
@@ -98,28 +99,19 @@ class ObstacleAwareGait(_StrideHeld):
         nominal = GaitParams(step_length, clearance, step_time)
         _check_in_map(nominal, self.action_map)
         _check_in_map(GaitParams(step_length, clearance, crossing_step_time), self.action_map)
-        _check_numbers(
-            ("margin", margin, 0.0, 0.5),
-            ("height_margin", height_margin, 0.0, 0.2),
-            ("peak_fraction", peak_fraction, 0.1, 1.0),
-            ("rise_factor", rise_factor, 0.0, 10.0),
-            ("max_heel_on_top", max_heel_on_top, 0.0, 0.5),
-            ("toe_margin", toe_margin, 0.0, 0.5),
-            ("gap_unit", gap_unit, 1e-3, 1.0),
-        )
         if isinstance(n_candidates, bool) or not (
             isinstance(n_candidates, int) and n_candidates >= 2
         ):
             raise ValueError(f"n_candidates must be an integer >= 2, got {n_candidates!r}")
         self.nominal = nominal
         self.crossing_step_time = float(crossing_step_time)
-        self.margin = float(margin)
-        self.height_margin = float(height_margin)
-        self.peak_fraction = float(peak_fraction)
-        self.rise_factor = float(rise_factor)
-        self.max_heel_on_top = float(max_heel_on_top)
-        self.toe_margin = float(toe_margin)
-        self.gap_unit = float(gap_unit)
+        self.margin = check_number("margin", margin, 0.0, 0.5, "m")
+        self.height_margin = check_number("height_margin", height_margin, 0.0, 0.2, "m")
+        self.peak_fraction = check_number("peak_fraction", peak_fraction, 0.1, 1.0)
+        self.rise_factor = check_number("rise_factor", rise_factor, 0.0, 10.0)
+        self.max_heel_on_top = check_number("max_heel_on_top", max_heel_on_top, 0.0, 0.5, "m")
+        self.toe_margin = check_number("toe_margin", toe_margin, 0.0, 0.5, "m")
+        self.gap_unit = check_number("gap_unit", gap_unit, 1e-3, 1.0, "m")
         low, high = self.action_map.step_length
         self._half_steps = 0.5 * np.linspace(low, high, n_candidates)  # candidate landings
 

@@ -22,6 +22,8 @@ import argparse
 import sys
 from pathlib import Path
 
+from exoped_rl.cli.evaluate import add_episode_arguments, check_episode_arguments
+
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
@@ -35,27 +37,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--step-time", default="0.5,0.6,0.7,0.8,1.0,1.2,1.6,2.0,3.0,4.0", help="ts values (s)"
     )
-    parser.add_argument("--episodes", type=int, default=1, help="seeded episodes per gait")
-    parser.add_argument("--seed", type=int, default=0, help="seed of episode 0")
+    add_episode_arguments(parser, 1, "seeded episodes per gait")
     parser.add_argument(
         "--objective",
         choices=("return", "distance", "mean_speed"),
         default="return",
         help="what 'best' maximises",
     )
-    parser.add_argument(
-        "--max-episode-steps",
-        type=int,
-        default=None,
-        metavar="N",
-        help="shorter episodes than the registered 1000 ticks",
-    )
     parser.add_argument("--workers", type=int, default=1, help="parallel processes")
     parser.add_argument("--out", type=Path, default=Path("results/grid"), help="output folder")
     args = parser.parse_args(argv)
-    for name in ("episodes", "workers"):
-        if getattr(args, name) < 1:
-            parser.error(f"--{name} must be >= 1, got {getattr(args, name)}")
+    check_episode_arguments(parser, args)
+    if args.workers < 1:
+        parser.error(f"--workers must be >= 1, got {args.workers}")
 
     from exoped_rl.config import ConfigError
     from exoped_rl.grid import describe, grid_search, parse_values, write_grid

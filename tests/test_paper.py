@@ -7,6 +7,7 @@ import reproduce_paper
 from exoped_env import paper
 from exoped_env.core.body import leg_lengths
 from exoped_env.core.experiments import EXPERIMENT_2, params_at
+from exoped_env.core.gait import GaitGenerator
 
 
 def test_fig10_and_fig11_end_on_their_targets():
@@ -32,7 +33,7 @@ def test_fig12_peaks_at_yp_and_fig13_follows_its_changes():
 
 def test_experiment2_ends_with_left_foot_0p2_ahead_of_right():
     thigh, shank, _ = leg_lengths()
-    run = paper.gait_run("experiment2", thigh, shank)
+    run = paper.gait_run("experiment2", GaitGenerator(thigh, shank))
     end = run.sample.position[-1]
     assert end[4] - end[2] == pytest.approx(0.2, abs=1e-9)
     assert params_at(EXPERIMENT_2, 10.0).step_time == 2.7

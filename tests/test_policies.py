@@ -16,6 +16,7 @@ from exoped_env import paper
 from exoped_env.batch_env import N_BASE_OBS
 from exoped_env.core.actions import ActionMap
 from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_2, params_at
+from exoped_env.core.gait import GaitGenerator
 from policies import (
     BASELINES,
     ConstantGait,
@@ -231,7 +232,7 @@ def test_experiment_policy_through_the_env_reproduces_the_planned_schedule(exper
         [[p.step_length, p.clearance, p.step_time] for p in expected],
         atol=FLOAT32_VALUE,
     )
-    run = paper.gait_run(experiment, base.gait.thigh, base.gait.shank, dt=base.dt)
+    run = paper.gait_run(experiment, GaitGenerator(base.gait.thigh, base.gait.shank), base.dt)
     np.testing.assert_allclose(planned, run.sample.position[:n], atol=1e-5)
     if experiment == "experiment1":
         # Strides end at 2, 6, 10 and 12 s: the tick ending then (index 99, 299, ...) reports
@@ -349,9 +350,11 @@ def test_speed_baselines_walk_small_and_tall_pilots_at_slow_and_fast_commands(na
 def test_scaling_rule_stands_on_a_stop_command_and_reads_the_layout_from_the_env():
     env = gym.make("Exoped-v1", speed_command_range=(0.2, 0.2), stop_probability=1.0)
     policy = make_baseline("scaling", env)
-    assert policy._command is not None and policy._height is not None  # both observed
+    assert policy._command is not None and policy._pilot_height_field is not None  # both observed
     silent = make_baseline("scaling", gym.make("Exoped-v1", speed_command_range=None))
-    assert silent._command is None and silent._height is not None  # no command: not observed
+    assert (
+        silent._command is None and silent._pilot_height_field is not None
+    )  # no command: not observed
     obs, _ = env.reset(seed=0)
     action, _ = policy.predict(obs, episode_start=np.array([True]))
     values = env.unwrapped.action_map.to_values(action.astype(np.float64))

@@ -32,6 +32,28 @@ import sys
 from pathlib import Path
 
 
+def add_episode_arguments(parser: argparse.ArgumentParser, episodes: int, what: str) -> None:
+    """``--episodes`` (default ``episodes``), ``--seed`` and ``--max-episode-steps``: the
+    seeded episodes of evaluate.py and of the grid search (``scripts/grid_search.py``)."""
+    parser.add_argument("--episodes", type=int, default=episodes, help=what)
+    parser.add_argument("--seed", type=int, default=0, help="seed of episode 0")
+    parser.add_argument(
+        "--max-episode-steps",
+        type=int,
+        default=None,
+        metavar="N",
+        help="shorter episodes than the registered 1000 ticks",
+    )
+
+
+def check_episode_arguments(parser: argparse.ArgumentParser, args: argparse.Namespace) -> None:
+    """Exit through ``parser.error`` (code 2) unless the episode arguments are >= 1."""
+    for name in ("episodes", "max_episode_steps"):
+        value = getattr(args, name)
+        if value is not None and value < 1:
+            parser.error(f"--{name.replace('_', '-')} must be >= 1, got {value}")
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0],
@@ -40,20 +62,12 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("policies", nargs="+", metavar="POLICY", help="run, model or baseline")
     parser.add_argument("--env", required=True, help="env id, e.g. Exoped-v1")
-    parser.add_argument("--episodes", type=int, default=5, help="episodes per policy")
-    parser.add_argument("--seed", type=int, default=0, help="seed of episode 0")
+    add_episode_arguments(parser, 5, "episodes per policy")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument(
         "--which", choices=("best", "final"), default="best", help="model of a run folder"
     )
     parser.add_argument("--stochastic", action="store_true", help="sample the models' actions")
-    parser.add_argument(
-        "--max-episode-steps",
-        type=int,
-        default=None,
-        metavar="N",
-        help="shorter episodes than the registered 1000 ticks",
-    )
     parser.add_argument(
         "--env-kwargs",
         type=Path,
@@ -78,10 +92,7 @@ def main(argv: list[str] | None = None) -> int:
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes must be >= 1, got {args.episodes}")
-    if args.max_episode_steps is not None and args.max_episode_steps < 1:
-        parser.error(f"--max-episode-steps must be >= 1, got {args.max_episode_steps}")
+    check_episode_arguments(parser, args)
     if args.video_every < 1:
         parser.error(f"--video-every must be >= 1, got {args.video_every}")
 

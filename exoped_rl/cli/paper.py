@@ -22,7 +22,7 @@ import numpy as np
 
 from exoped_env import paper, plots
 from exoped_env.core.body import PilotParams, leg_lengths
-from exoped_env.core.gait import JOINTS
+from exoped_env.core.gait import JOINTS, GaitGenerator
 
 
 def reproduce(out: Path, height: float = 1.75) -> list[Path]:
@@ -53,7 +53,7 @@ def reproduce(out: Path, height: float = 1.75) -> list[Path]:
             )
         )
     for experiment, figs in (("experiment1", (14, 15, 16)), ("experiment2", (21, 22, 23))):
-        run = paper.gait_run(experiment, thigh, shank)
+        run = paper.gait_run(experiment, GaitGenerator(thigh, shank))
         label = experiment.replace("experiment", "experiment ")
         written.append(
             plots.gait_parameters(
