@@ -5,6 +5,7 @@ from __future__ import annotations
 import dataclasses
 import inspect
 from pathlib import Path
+from typing import Literal
 
 import pytest
 import yaml
@@ -68,7 +69,7 @@ def test_minimal_config_gets_defaults():
     config = config_from_dict(MINIMAL)
     assert config.seed == 0
     assert config.env.id == "Exoped-v1"
-    assert isinstance(config.hyperparams, cfg.PPOParams)
+    assert isinstance(config.hyperparams, cfg.hyperparams_model("ppo"))
     assert config.hyperparams.gamma == 0.99
 
 
@@ -85,9 +86,9 @@ def test_unknown_nested_key_is_named_by_its_path():
 
 
 def test_hyperparams_are_checked_against_the_chosen_algorithm():
-    # n_steps is PPO's, not SAC's
-    message = _error({"algo": "sac", "total_timesteps": 10, "hyperparams": {"n_steps": 64}})
-    assert message.startswith("hyperparams.n_steps: unknown key")
+    # gae_lambda is PPO's, not SAC's
+    message = _error({"algo": "sac", "total_timesteps": 10, "hyperparams": {"gae_lambda": 0.9}})
+    assert message.startswith("hyperparams.gae_lambda: unknown key")
 
 
 @pytest.mark.parametrize(
@@ -104,9 +105,9 @@ def test_hyperparams_are_checked_against_the_chosen_algorithm():
             "env.vec_env must be one of 'batched', 'subproc', 'dummy'",
         ),
         ({"normalize": {"obs": "yes please"}}, "normalize.obs must be true or false"),
-        ({"policy": {"net_arch": [64, 0]}}, "policy.net_arch[1] must be in [1, inf]"),
+        ({"policy": {"net_arch": [64, 0]}}, "policy.net_arch[1] must be >= 1, got 0"),
         ({"policy": {"net_arch": "big"}}, "policy.net_arch must be"),
-        ({"total_timesteps": 0}, "total_timesteps must be in [1, inf], got 0"),
+        ({"total_timesteps": 0}, "total_timesteps must be >= 1, got 0"),
         ({"total_timesteps": 1.5}, "total_timesteps must be an integer, got 1.5"),
         ({"seed": -1}, "seed must be in [0, 2.14748e+09], got -1"),
         ({"train": {"device": "tpu"}}, "train.device must be one of"),
@@ -125,8 +126,8 @@ def test_required_keys():
 
 
 def test_cross_field_checks():
-    message = _error({**MINIMAL, "env": {"n_envs": 1}, "hyperparams": {"n_steps": 64}})
-    assert "hyperparams.batch_size (256) must be <= hyperparams.n_steps * env.n_envs" in message
+    message = _error({**MINIMAL, "env": {"n_envs": 1}, "hyperparams": {"n_steps": 32}})
+    assert "hyperparams.batch_size (64) must be <= hyperparams.n_steps * env.n_envs" in message
     assert "policy.ortho_init does not apply to sac" in _error(
         {"algo": "sac", "total_timesteps": 10, "policy": {"ortho_init": False}}
     )
@@ -155,22 +156,135 @@ def test_gradient_steps_zero_is_rejected():
 
 
 def test_schema_fields_are_constructor_arguments_of_sb3():
-    """Every hyperparameter and policy key we accept is a real SB3 argument."""
-    from stable_baselines3 import PPO, SAC, TD3
+    """Every hyperparameter and policy key we accept is a real SB3 argument, and every
+    constructor argument is accepted, set by the training code or a Python object."""
     from stable_baselines3.common.policies import ActorCriticPolicy
     from stable_baselines3.sac.policies import SACPolicy
     from stable_baselines3.td3.policies import TD3Policy
 
-    for algo, cls, policy in (
-        ("ppo", PPO, ActorCriticPolicy),
-        ("sac", SAC, SACPolicy),
-        ("td3", TD3, TD3Policy),
-    ):
-        accepted = set(inspect.signature(cls.__init__).parameters)
-        ours = {f.name for f in dataclasses.fields(cfg.HYPERPARAMS[algo])}
-        assert ours - set(cfg.OWN_HYPERPARAMS) <= accepted, algo
+    from exoped_rl.config import hyperparams as hp
+    from exoped_rl.config import schema
+
+    for algo, policy in (("ppo", ActorCriticPolicy), ("sac", SACPolicy), ("td3", TD3Policy)):
+        accepted = set(hp.constructor_parameters(algo))
+        ours = set(cfg.hyperparams_model(algo).model_fields) - set(cfg.OWN_HYPERPARAMS)
+        assert set(hp.TYPES[algo]) <= ours <= accepted, algo
+        python_only = accepted - ours - set(cfg.SET_BY_TRAINING)
+        assert python_only == {"rollout_buffer_class", "replay_buffer_class"} & accepted, algo
         policy_args = set(inspect.signature(policy.__init__).parameters)
-        assert cfg._POLICY_KEYS[algo] | {"net_arch", "activation_fn"} <= policy_args, algo
+        assert schema._POLICY_KEYS[algo] | {"net_arch", "activation_fn"} <= policy_args, algo
+
+
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+def test_unset_hyperparameters_are_sb3s_defaults(algo):
+    from exoped_rl.algorithms import ALGORITHMS, algorithm_kwargs
+
+    config = config_from_dict({"algo": algo, "total_timesteps": 10, "env": {"n_envs": 64}})
+    defaults = {
+        name: p.default
+        for name, p in inspect.signature(ALGORITHMS[algo].__init__).parameters.items()
+        if name not in cfg.SET_BY_TRAINING and p.default is not p.empty
+    }
+    kwargs = algorithm_kwargs(config, n_actions=3)
+    assert kwargs.pop("policy_kwargs") == {}
+    assert kwargs == {k: v for k, v in defaults.items() if k in kwargs}
+    assert set(defaults) - set(kwargs) <= {"rollout_buffer_class", "replay_buffer_class"}
+    if algo == "ppo":  # not the values of the former schema (1024, 256)
+        assert (kwargs["n_steps"], kwargs["batch_size"]) == (2048, 64)
+
+
+@pytest.mark.parametrize(
+    "name, where",
+    [
+        ("seed", "use the top-level seed"),
+        ("device", "use train.device"),
+        ("verbose", "use train.verbose"),
+        ("policy", "always 'MlpPolicy'"),
+        ("policy_kwargs", "the policy section"),
+        ("env", "the env section"),
+        ("tensorboard_log", "the run folder's tb/"),
+    ],
+)
+def test_keys_the_training_code_sets_are_refused_with_where_they_go(name, where):
+    message = _error({**MINIMAL, "hyperparams": {name: 1}})
+    assert message.startswith(f"hyperparams.{name}: set by the training code")
+    assert where in message
+
+
+def test_python_only_arguments_are_refused():
+    message = _error({**MINIMAL, "hyperparams": {"rollout_buffer_class": "RolloutBuffer"}})
+    assert "hyperparams.rollout_buffer_class: takes a Python object" in message
+
+
+def test_arguments_without_our_range_pass_through_checked_by_their_annotation():
+    from exoped_rl.algorithms import algorithm_kwargs
+
+    data = {"algo": "sac", "total_timesteps": 10}
+    config = config_from_dict(
+        {**data, "hyperparams": {"optimize_memory_usage": True, "replay_buffer_kwargs": {}}}
+    )
+    kwargs = algorithm_kwargs(config, 3)
+    assert kwargs["optimize_memory_usage"] is True and kwargs["replay_buffer_kwargs"] == {}
+    message = _error({**data, "hyperparams": {"optimize_memory_usage": "yes"}})
+    assert message == "hyperparams.optimize_memory_usage must be true or false, got 'yes'"
+
+
+def test_train_frequency_number_or_pair():
+    data = {"algo": "td3", "total_timesteps": 10}
+    config = config_from_dict({**data, "hyperparams": {"train_freq": [2, "episode"]}})
+    assert config.hyperparams.train_freq == (2, "episode")
+    message = _error({**data, "hyperparams": {"train_freq": [2, "epoch"]}})
+    assert message == "hyperparams.train_freq[1] must be one of 'step', 'episode', got 'epoch'"
+    assert "hyperparams.train_freq must be an integer >= 1 or a pair" in _error(
+        {**data, "hyperparams": {"train_freq": "often"}}
+    )
+
+
+def test_learning_rate_schedule_and_action_noise_become_sb3_objects():
+    from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
+
+    from exoped_rl.algorithms import LinearSchedule, algorithm_kwargs
+
+    noise = {"kind": "ornstein_uhlenbeck", "sigma": 0.2}
+    config = config_from_dict(
+        {
+            "algo": "td3",
+            "total_timesteps": 10,
+            "hyperparams": {"lr_schedule": "linear", "learning_rate": 1e-3, "action_noise": noise},
+        }
+    )
+    kwargs = algorithm_kwargs(config, n_actions=3)
+    assert isinstance(kwargs["learning_rate"], LinearSchedule)
+    assert kwargs["learning_rate"](0.5) == pytest.approx(5e-4)
+    assert "lr_schedule" not in kwargs
+    assert isinstance(kwargs["action_noise"], OrnsteinUhlenbeckActionNoise)
+    assert kwargs["action_noise"]._sigma.tolist() == [0.2, 0.2, 0.2]
+
+
+@dataclasses.dataclass(frozen=True)
+class Inner:
+    episodes: int = dataclasses.field(default=5, metadata={"range": (1, None, False, False)})
+    which: Literal["best", "final"] = "best"
+
+
+@dataclasses.dataclass(frozen=True)
+class Outer:
+    name: str
+    inner: Inner = dataclasses.field(default_factory=Inner)
+    tags: tuple[str, ...] = ("a",)
+
+
+def test_from_dict_validates_dataclasses_with_range_metadata():
+    """exoped_rl.job's job files are dataclasses: strict as the config sections."""
+
+    value = cfg.from_dict(Outer, {"name": "x", "inner": {"episodes": 3.0}, "tags": ["b"]})
+    assert value == Outer("x", Inner(3), ("b",)) and type(value.inner) is Inner
+    with pytest.raises(ConfigError, match=r"^inner.episodes must be >= 1, got 0$"):
+        cfg.from_dict(Outer, {"name": "x", "inner": {"episodes": 0}})
+    with pytest.raises(ConfigError, match=r"^inner.episode: unknown key \(did you mean"):
+        cfg.from_dict(Outer, {"name": "x", "inner": {"episode": 1}})
+    with pytest.raises(ConfigError, match=r"^name is required$"):
+        cfg.from_dict(Outer, {})
 
 
 # --- YAML -----------------------------------------------------------------------------------

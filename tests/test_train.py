@@ -38,7 +38,8 @@ ALGORITHMS = {
     ],
     "td3": [
         "algo=td3",
-        "hyperparams={buffer_size: 1000, learning_starts: 64, batch_size: 32}",
+        "hyperparams={buffer_size: 1000, learning_starts: 64, batch_size: 32, "
+        "action_noise: {kind: normal, sigma: 0.1}}",
         "normalize.reward=false",
     ],
 }
