@@ -120,11 +120,21 @@ def test_the_core_lists_its_modules():
         "actions",
         "actuators",
         "body",
+        "checks",
+        "drive_data",
         "experiments",
         "gait",
+        "gait_batch",
+        "gait_params",
+        "gait_sample",
+        "gait_state",
         "kinematics",
+        "minimum_jerk",
+        "peak",
         "planner",
+        "planner_batch",
         "rewards",
+        "stride",
     ]
 
 

@@ -318,9 +318,9 @@ def test_checked_parameters_broadcast_and_plan_as_unchecked_ones():
 
 
 BAD_PARAMETERS = [
-    ((-0.1, 0.1, 1.0), r"step_length must be in \[0.0, 1.2\] m, got -0.1"),
-    ((0.6, [0.1, 0.4], 1.0), r"clearance must be in \[0.0, 0.3\] m, got 0.4 for env 1"),
-    ((0.6, 0.1, [1.0, np.nan]), r"step_time must be in \[0.1, 10.0\] s, got nan for env 1"),
+    ((-0.1, 0.1, 1.0), r"step_length must be in \[0, 1.2\] m, got -0.1"),
+    ((0.6, [0.1, 0.4], 1.0), r"clearance must be in \[0, 0.3\] m, got 0.4 for env 1"),
+    ((0.6, 0.1, [1.0, np.nan]), r"step_time must be in \[0.1, 10\] s, got nan for env 1"),
     ((0.6, 0.1, [1.0, 1.0, 1.0]), r"step_time must be a number or an array of shape \(2,\)"),
     ((0.6, "high", 1.0), "clearance must be numbers"),
 ]
@@ -335,9 +335,9 @@ def test_checked_parameters_name_the_parameter_range_and_env(values, message):
 def test_invalid_construction_and_calls_name_the_argument():
     with pytest.raises(ValueError, match=r"thigh must be a number or an array of shape \(3,\)"):
         BatchGaitGenerator(np.ones(2), SHANK, 3)
-    with pytest.raises(ValueError, match="shank must be a finite length > 0 m, got -0.4 for env 1"):
+    with pytest.raises(ValueError, match="shank must be > 0 m, got -0.4 for env 1"):
         BatchGaitGenerator(THIGH, [0.4, -0.4], 2)
-    with pytest.raises(ValueError, match="thigh must be a finite length > 0 m, got nan"):
+    with pytest.raises(ValueError, match="thigh must be > 0 m, got nan"):
         BatchGaitGenerator(np.nan, SHANK, 2)
     for bad in (0, 2.0, True):
         with pytest.raises(ValueError, match="n_envs must be an integer >= 1"):
@@ -354,7 +354,7 @@ def test_invalid_construction_and_calls_name_the_argument():
     with pytest.raises(ValueError, match="ids must be env indices"):
         batch.reset([0.5])
     params = np.full(2, 0.6), np.full(2, 0.1), np.full(2, 1.0)
-    with pytest.raises(ValueError, match="dt must be a finite number > 0 s"):
+    with pytest.raises(ValueError, match="dt must be > 0 s"):
         batch.plan(0.0, SUBSTEPS, *params)
     with pytest.raises(ValueError, match="n must be an integer >= 1"):
         batch.plan(DT, 0, *params)

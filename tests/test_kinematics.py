@@ -360,7 +360,7 @@ def test_jacobian_straight_leg_is_singular():
 @pytest.mark.parametrize("name", ["thigh", "shank"])
 def test_bad_lengths_raise(name, bad):
     lengths = {"thigh": 0.42875, "shank": 0.4305, name: bad}
-    expected = f"{name} must be a finite length > 0 m, got"
+    expected = rf"{name} must be (numbers \()?> 0 m\)?, got"
     with pytest.raises(ValueError, match=expected):
         inverse(0.0, -0.5, **lengths)
     with pytest.raises(ValueError, match=expected):
@@ -370,9 +370,9 @@ def test_bad_lengths_raise(name, bad):
 
 
 def test_bad_length_message_shows_the_value():
-    with pytest.raises(ValueError, match=r"^thigh must be a finite length > 0 m, got -0\.4$"):
+    with pytest.raises(ValueError, match=r"^thigh must be > 0 m, got -0\.4$"):
         inverse(0.0, -0.5, -0.4, 0.4305)
-    with pytest.raises(ValueError, match=r"got -0\.1$"):
+    with pytest.raises(ValueError, match=r"got -0\.1 at index \(1,\)$"):
         inverse(0.0, -0.5, 0.4, np.array([0.4, -0.1]))
 
 

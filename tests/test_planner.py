@@ -11,7 +11,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import Polynomial
 
-from exoped_env.core import planner
+from exoped_env.core import planner, planner_batch
 from exoped_env.core.planner import (
     PeakWeight,
     peak_weight,
@@ -533,25 +533,25 @@ def test_vectorised_shapes():
 
 
 BAD_INPUTS = [
-    (tx_step, ([0, 0, 0], [2, 1, 1], 5.0, -0.5), "dt must be a finite number > 0 s, got -0.5"),
-    (tx_step, ([0, 0, 0], [2, 1, 1], 5.0, 0.0), "dt must be a finite number > 0 s"),
+    (tx_step, ([0, 0, 0], [2, 1, 1], 5.0, -0.5), "dt must be > 0 s, got -0.5"),
+    (tx_step, ([0, 0, 0], [2, 1, 1], 5.0, 0.0), "dt must be > 0 s"),
     (tx_step, ([0, np.nan, 0], [2, 1, 1], 5.0, 0.1), "state must be finite"),
     (tx_step, ([0, 0, 0], [2, np.inf, 1], 5.0, 0.1), "target must be finite"),
     (tx_step, ([0, 0], [2, 1, 1], 5.0, 0.1), "state must have a last axis of length 3"),
-    (tx_step, ([0, 0, 0], [2, 1, 1], [1.0, -1.0], 0.1), "remaining must be a finite number >= 0"),
-    (tx_trajectory, ([0, 0, 0], [2, 1, 1], np.nan, 0.1), "remaining must be a finite number"),
-    (tx_trajectory, ([0, 0, 0], [2, 1, 1], 1.0, [0.1, -0.1]), "t must be a finite number >= 0"),
-    (ty_step, ([0, 0, 0], np.nan, -1.0, 1.0, 0.1), "y_final must be a finite number"),
-    (ty_step, ([0, 0, 0], 0.0, np.inf, 1.0, 0.1), "k must be a finite number"),
-    (ty_trajectory, ([0, 0, 0], 0.0, -1.0, 1.0, np.inf), "t must be a finite number >= 0"),
-    (tx_jerk, ([0, 0, 0], [2, 1, 1], 0.0), "remaining must be a finite number > 0 s"),
-    (ty_jerk, ([0, 0, 0], 0.0, 0.0, -1.0), "remaining must be a finite number > 0 s"),
-    (peak_weight, (0.0, 0.0, 0.1, 0.0), "duration must be a finite number > 0 s, got 0.0"),
-    (peak_weight, (1.0, np.nan, 0.1, 0.0), "y0 must be a finite number"),
-    (peak_weight, (1.0, 0.0, np.inf, 0.0), "y_peak must be a finite number"),
+    (tx_step, ([0, 0, 0], [2, 1, 1], [1.0, -1.0], 0.1), "remaining must be >= 0"),
+    (tx_trajectory, ([0, 0, 0], [2, 1, 1], np.nan, 0.1), "remaining must be >= 0 s"),
+    (tx_trajectory, ([0, 0, 0], [2, 1, 1], 1.0, [0.1, -0.1]), "t must be >= 0"),
+    (ty_step, ([0, 0, 0], np.nan, -1.0, 1.0, 0.1), "y_final must be finite"),
+    (ty_step, ([0, 0, 0], 0.0, np.inf, 1.0, 0.1), "k must be finite"),
+    (ty_trajectory, ([0, 0, 0], 0.0, -1.0, 1.0, np.inf), "t must be >= 0"),
+    (tx_jerk, ([0, 0, 0], [2, 1, 1], 0.0), "remaining must be > 0 s"),
+    (ty_jerk, ([0, 0, 0], 0.0, 0.0, -1.0), "remaining must be > 0 s"),
+    (peak_weight, (0.0, 0.0, 0.1, 0.0), "duration must be > 0 s, got 0.0"),
+    (peak_weight, (1.0, np.nan, 0.1, 0.0), "y0 must be finite"),
+    (peak_weight, (1.0, 0.0, np.inf, 0.0), "y_peak must be finite"),
     (peak_weight, (1.0, 0.0, 0.1, 0.0, "trapezoid"), "method must be 'exact' or 'paper'"),
-    (peak_weight_from_state, ([0, 0, 0], 0.1, 0.0, -0.1), "remaining must be a finite number"),
-    (peak_weight_from_state, ([0, 0, 0], 0.1, np.nan, 1.0), "y_final must be a finite number"),
+    (peak_weight_from_state, ([0, 0, 0], 0.1, 0.0, -0.1), "remaining must be >= 0 s"),
+    (peak_weight_from_state, ([0, 0, 0], 0.1, np.nan, 1.0), "y_final must be finite"),
 ]
 
 
@@ -602,9 +602,9 @@ def _batch_inputs(rng, rows, m=6, n=20):
 
 
 def test_batched_trajectory_is_the_fused_trajectory():
-    """_trajectory_batch: the polynomials of trajectory() towards a target at rest."""
+    """trajectory_batch: the polynomials of trajectory() towards a target at rest."""
     state, final, k, remaining, t = _batch_inputs(np.random.default_rng(12), 9)
-    out = planner._trajectory_batch(state, final, k, remaining, t)  # (n, 3, rows, m)
+    out = planner_batch.trajectory_batch(state, final, k, remaining, t)  # (n, 3, rows, m)
     target = np.stack([final, np.zeros_like(final), np.zeros_like(final)], -1)
     for row in range(9):
         expected = planner.trajectory(
@@ -624,9 +624,9 @@ def test_batched_planner_rows_do_not_depend_on_the_other_rows():
     """A row gives the same bits alone, in a small batch and in a large one."""
     rng = np.random.default_rng(13)
     state, final, k, remaining, t = _batch_inputs(rng, 37)
-    whole = planner._trajectory_batch(state, final, k, remaining, t)
+    whole = planner_batch.trajectory_batch(state, final, k, remaining, t)
     for rows in (slice(5, 6), slice(3, 11), slice(20, 37)):
-        part = planner._trajectory_batch(
+        part = planner_batch.trajectory_batch(
             state[:, rows], final[rows], k[rows], remaining[rows], t[:, rows]
         )
         assert (

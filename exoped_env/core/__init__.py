@@ -8,18 +8,23 @@ build the Gymnasium environments and the MuJoCo body on top of them.
 
 Modules:
 
-- ``planner``: the paper's real-time planners T_x and T_y (Theorems 1 and 2) and the peak
-  weight k (eq. 20).
-- ``gait``: the walking pattern generator (Tables 1-2, eqs. 22-23): ``GaitParams``,
-  ``GaitGenerator`` and its batched form ``BatchGaitGenerator``.
+- ``planner``: the paper's real-time planners T_x and T_y (Theorems 1 and 2), built on
+  ``minimum_jerk`` (the polynomials of Lemmas 1 and 2); ``peak``: the peak weight k (eq. 20
+  and the exact search); ``planner_batch``: the planners evaluated for many coordinates at once.
+- ``gait``: the walking pattern generator (Tables 1-2, eqs. 22-23): ``GaitGenerator`` and,
+  re-exported from the modules it is split into, ``GaitParams`` (``gait_params``), the samples
+  (``gait_sample``), the stride's boundary conditions (``stride``) and ``BatchGaitGenerator``
+  (``gait_state``: its per-env state; ``gait_batch``: its planning of a tick).
 - ``kinematics``: forward and inverse leg kinematics and the Jacobian (eqs. 1-3).
-- ``actuators``: the drives' data (EC 90 flat + gearhead), the MuJoCo dcmotor settings as plain
-  numbers, torque limits, current and power, the housing thermal node and the derating.
+- ``drive_data``: the drives' data (EC 90 flat + gearhead, with sources) and the MuJoCo dcmotor
+  settings as plain numbers; ``actuators``: torque limits, current and power, the housing
+  thermal node and the derating (and re-exports of ``drive_data``).
 - ``rewards``: the reward terms and their weights.
 - ``actions``: the action map between a policy's [-1, 1] actions and the gait parameters.
 - ``experiments``: the paper's experiment schedules of gait parameters.
 - ``body``: the pilot's body parameters (Winter's anthropometry) and the leg lengths shared by
   the model, the planner and the inverse kinematics.
+- ``checks``: the argument checks every module shares (one wording for every bad number).
 
 Import the modules themselves (``from exoped_env.core.gait import GaitGenerator``); this package
 imports none of them.

@@ -11,13 +11,13 @@ Plain numpy.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 from typing import NamedTuple
 
 import numpy as np
 
-from exoped_env.core.gait import PARAM_RANGES, GaitParams
+from exoped_env.core.checks import check_array, check_range
+from exoped_env.core.gait_params import PARAM_RANGES, PARAM_UNITS, GaitParams
 
 #: m: the pilot height whose step lengths the ranges give; others scale by height over this
 REFERENCE_HEIGHT = 1.75
@@ -58,23 +58,10 @@ class ActionMap:
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            allowed = PARAM_RANGES[f.name]
-            try:
-                low, high = (float(v) for v in value)
-            except (TypeError, ValueError):
-                raise ValueError(
-                    f"{f.name}_range must be a pair (low, high) inside {list(allowed)}, "
-                    f"got {value!r}"
-                ) from None
-            if not (
-                math.isfinite(low)
-                and math.isfinite(high)
-                and allowed[0] <= low < high <= allowed[1]
-            ):
-                raise ValueError(
-                    f"{f.name}_range must satisfy {allowed[0]} <= low < high <= {allowed[1]}, "
-                    f"got {value!r}"
-                )
+            allowed, unit = PARAM_RANGES[f.name], PARAM_UNITS[f.name]
+            low, high = check_range(f"{f.name}_range", value, *allowed, unit)
+            if not low < high:  # a range of one value would map every action to it
+                raise ValueError(f"{f.name}_range must have low < high, got {value!r}")
             object.__setattr__(self, f.name, (low, high))
         self._set_arrays()
 
@@ -105,9 +92,7 @@ class ActionMap:
         a = np.asarray(action, dtype=np.float64).reshape(-1)
         if a.shape != (3,):
             raise ValueError(f"action must have 3 entries (Ls, Hs, ts), got shape {a.shape}")
-        values = a.tolist()
-        if not all(math.isfinite(v) for v in values):
-            raise ValueError(f"action must be finite, got {values}")
+        values = check_array("action", a).tolist()
         clipped = False
         for i, (v, low, high) in enumerate(
             zip(values, self._low_list, self._high_list, strict=True)

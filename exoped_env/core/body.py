@@ -33,16 +33,12 @@ Fig. 4.1; the hip joint centre is put at the greater trochanter.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import NamedTuple
 
+from exoped_env.core.checks import check_positive
+
 __all__ = ["LegLengths", "PilotParams", "leg_lengths"]
-
-
-def _check_positive(name: str, value: float, unit: str) -> None:
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} must be finite and > 0 {unit}, got {value!r}")
 
 
 class LegLengths(NamedTuple):
@@ -61,8 +57,8 @@ class PilotParams:
     mass: float = 75.0  # kg
 
     def __post_init__(self) -> None:
-        _check_positive("height", self.height, "m")
-        _check_positive("mass", self.mass, "kg")
+        check_positive("height", self.height, "m")
+        check_positive("mass", self.mass, "kg")
 
     # Lengths (m)
     @property

@@ -29,9 +29,9 @@ t (s)       change
 from __future__ import annotations
 
 import bisect
-import math
 
-from exoped_env.core.gait import GaitParams
+from exoped_env.core.checks import check_positive
+from exoped_env.core.gait_params import GaitParams
 
 Schedule = tuple[tuple[float, GaitParams], ...]
 
@@ -62,7 +62,6 @@ def params_at(schedule: Schedule, t: float) -> GaitParams:
 
     A change at ``t_i`` is in force for every step that starts at or after ``t_i``.
     """
-    if not math.isfinite(t) or t < 0:
-        raise ValueError(f"t must be a finite time >= 0 s, got {t!r}")
+    check_positive("t", t, "s", allow_zero=True)
     starts = [start for start, _ in schedule]
     return schedule[bisect.bisect_right(starts, t + 1e-9) - 1][1]

@@ -14,11 +14,12 @@ legs of different sizes) and returns numpy scalars for scalar input.
 
 from __future__ import annotations
 
-import math
 from typing import NamedTuple
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+
+from exoped_env.core.checks import check_array, check_positive
 
 __all__ = [
     "FULL_EXTENSION_TOL",
@@ -64,33 +65,11 @@ class LegAngles(NamedTuple):
     excess: NDArray[np.float64]
 
 
-def _finite(name: str, value: ArrayLike) -> NDArray[np.float64]:
-    """Return ``value`` as a float array, or raise ValueError naming ``name``."""
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"{name} must be a finite real number, got {value!r}") from err
-    if not np.isfinite(a).all():
-        bad = a.flat[np.flatnonzero(~np.isfinite(a))[0]]
-        raise ValueError(f"{name} must be finite, got {bad}")
-    return a
-
-
 def _length(name: str, value: ArrayLike) -> float | NDArray[np.float64]:
-    """Return a segment length as a float (array), or raise ValueError naming ``name``."""
+    """A segment length (m, > 0) as a float, or a float array for an array."""
     if type(value) is float or type(value) is int:  # fast path for the usual scalar
-        if math.isfinite(value) and value > 0:
-            return float(value)
-        raise ValueError(f"{name} must be a finite length > 0 m, got {value}")
-    try:
-        a = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError) as err:
-        raise ValueError(f"{name} must be a finite length > 0 m, got {value!r}") from err
-    ok = np.isfinite(a) & (a > 0.0)
-    if not ok.all():
-        bad = a.flat[np.flatnonzero(~ok)[0]]
-        raise ValueError(f"{name} must be a finite length > 0 m, got {bad}")
-    return a
+        return check_positive(name, value, "m")
+    return check_array(name, value, 0.0, unit="m", low_open=True)
 
 
 def forward(hip: ArrayLike, knee: ArrayLike, thigh: ArrayLike, shank: ArrayLike) -> AnklePosition:
@@ -109,8 +88,8 @@ def forward(hip: ArrayLike, knee: ArrayLike, thigh: ArrayLike, shank: ArrayLike)
         ``x = l_T sin(hip) + l_S sin(hip + knee)``,
         ``y = -l_T cos(hip) - l_S cos(hip + knee)``, in m.
     """
-    h = _finite("hip", hip)
-    k = _finite("knee", knee)
+    h = check_array("hip", hip)
+    k = check_array("knee", knee)
     lt = _length("thigh", thigh)
     ls = _length("shank", shank)
     hk = h + k
@@ -163,8 +142,8 @@ def inverse(
     distance ``d`` short of full extension gives ``|knee| ~ sqrt(2 d (l_T + l_S) /
     (l_T l_S))``, so round-off of 1e-16 m already gives about 3e-8 rad.
     """
-    xa = _finite("x", x)
-    ya = _finite("y", y)
+    xa = check_array("x", x)
+    ya = check_array("y", y)
     lt = _length("thigh", thigh)
     ls = _length("shank", shank)
     hip, knee, clamped, excess = inverse_unchecked(xa, ya, lt, ls, tol)
@@ -241,8 +220,8 @@ def jacobian(
     ndarray, shape (..., 2, 2)
         Jacobian over the broadcast shape of the arguments.
     """
-    h = _finite("hip", hip)
-    k = _finite("knee", knee)
+    h = check_array("hip", hip)
+    k = check_array("knee", knee)
     lt = _length("thigh", thigh)
     ls = _length("shank", shank)
     hk = h + k

@@ -7,10 +7,11 @@ physics substeps. ``reward_terms`` computes them for N envs at once.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass, fields
 
 import numpy as np
+
+from exoped_env.core.checks import check_number
 
 JERK_GUARD = 1e12  # m^2/s^6: summed squared jerk is clipped here before the log (a guard only)
 
@@ -52,13 +53,9 @@ class RewardWeights:
 
     def __post_init__(self) -> None:
         for f in fields(self):
-            value = getattr(self, f.name)
             low = 1e-6 if f.name == "jerk_scale" else 0.0
-            if isinstance(value, bool) or not isinstance(value, int | float):
-                raise ValueError(f"{f.name} weight must be a number >= {low}, got {value!r}")
-            if not (math.isfinite(value) and low <= value <= 1e6):
-                raise ValueError(f"{f.name} weight must be in [{low}, 1e6], got {value!r}")
-            object.__setattr__(self, f.name, float(value))
+            weight = check_number(f"{f.name} weight", getattr(self, f.name), low, 1e6)
+            object.__setattr__(self, f.name, weight)
 
 
 def progress(x_before: np.ndarray, x_after: np.ndarray, dt: float) -> np.ndarray:
