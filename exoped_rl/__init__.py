@@ -1,6 +1,6 @@
 """Training and evaluation of agents on the exoped environments.
 
-- ``exoped_rl.config``: YAML configs -> validated dataclasses (``load_config``).
+- ``exoped_rl.config``: YAML configs -> validated pydantic models (``load_config``).
 - ``exoped_rl.envs``: ``make_env`` by id (also in subprocess workers).
 - ``exoped_rl.training``: ``train`` / ``resume`` PPO, SAC, TD3 into run folders.
 - ``exoped_rl.evaluation``: evaluate run folders, model files and baselines; tables, plots.

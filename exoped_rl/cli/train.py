@@ -4,9 +4,11 @@
     python train.py --resume runs/Exoped-v1_ppo_s0_20250101-120000 [--set total_timesteps=N]
 
 ``--set`` overrides one dotted config key (``--set hyperparams.learning_rate=1e-4``,
-``--set env.kwargs.fall_penalty=20``); values are parsed as YAML, never evaluated. The run
-folder (printed last) holds the resolved config, the command, package versions, checkpoints,
-TensorBoard logs and the final and best models; see ``exoped_rl.training``.
+``--set env.kwargs.fall_penalty=20``); values are parsed as YAML, never evaluated.
+``hyperparams.*`` are keyword arguments of the SB3 algorithm's constructor (SB3's defaults
+for the rest; see ``exoped_rl.config.hyperparams``). The run folder (printed last) holds
+the resolved config, the command, package versions, checkpoints, TensorBoard logs and the
+final and best models; see ``exoped_rl.training``.
 
 Exit codes: 0 done, 1 bad input (the message names the key or file), 2 bad command line,
 130 interrupted (Ctrl-C or SIGTERM; a checkpoint was saved, resume with --resume).
