@@ -19,8 +19,8 @@ state the last one ended in.
 :class:`GaitGenerator` is its N = 1 case with a scalar face. Plain numpy: a robot controller
 can import this module as it is.
 
-The generator is split by job over these modules, and this one re-exports every public name of
-them (``from exoped_env.core.gait import GaitParams, BatchGaitGenerator`` and the rest work):
+The generator is split by job over these modules; this one re-exports the generator's public
+names (``from exoped_env.core.gait import GaitParams, BatchGaitGenerator`` and the rest work):
 
 - ``gait_params``: ``GaitParams``, ``PARAM_RANGES`` and their checks;
 - ``gait_sample``: ``COORDINATES``, ``JOINTS``, ``RIGHT``/``LEFT``, ``GaitSample``,

@@ -1,12 +1,12 @@
 """The batched walking pattern generator (Section III-C, eq. 22-23): N exoskeletons at once.
 
-:class:`BatchGaitGenerator` is the generator's state machine: per env a clock, a stride with its
-swing leg, the plan in force (targets, peak weights, polynomials) and its committed landing. Each
-:meth:`~BatchGaitGenerator.plan` call re-derives the stride's boundary conditions
+:class:`BatchGaitGenerator` plans a control tick for every env, on the per-env state of
+``exoped_env.core.gait_state`` (clock, stride and swing leg, the plan in force, the committed
+landing). Each :meth:`~BatchGaitGenerator.plan` call re-derives the stride's boundary conditions
 (``exoped_env.core.stride``) from the gait parameters given, keeps the plan while they and the
 stride's end are unchanged, and evaluates the planners of Theorems 1 and 2
-(``exoped_env.core.planner_batch``) over the samples of a control tick. ``exoped_env.core.gait``
-describes the algorithm, gives its one-exoskeleton face and re-exports every public name here.
+(``exoped_env.core.planner_batch``) over the samples of the tick. ``exoped_env.core.gait``
+describes the algorithm, gives its one-exoskeleton face and re-exports this class.
 """
 
 from __future__ import annotations
