@@ -1,29 +1,17 @@
 """Gymnasium environments: an agent chooses Exoped's gait parameters every control tick.
 
-``ExopedEnv`` and ``ExopedObstaclesEnv`` are single-env faces over ``ExopedBatch`` with one
-env: the tick itself (planner, drives, physics, rewards, observation) lives in
-``exoped_env.batch_env``.
+The tasks' classes: their specifications (the class docstrings) and keyword arguments with
+their defaults. ``ExopedEnv`` and ``ExopedObstaclesEnv`` are single-env faces
+(``exoped_env.face``) over ``ExopedBatch`` with one env: the tick itself (planner, drives,
+physics, rewards, observation) lives in ``exoped_env.batch_env`` and the task modules it
+names.
 """
 
 from __future__ import annotations
 
-import inspect
-from typing import Any
+from typing import Any, ClassVar
 
-import gymnasium as gym
-import mujoco
-import numpy as np
-from gymnasium import spaces
-
-from exoped_env.batch_env import (
-    CONTROL_DT,
-    OBS_LIMIT,
-    ExopedBatch,
-    ObstacleSettings,
-    SpeedCommand,
-    _check_number,
-    _check_range,
-)
+from exoped_env.batch_env import CONTROL_DT
 from exoped_env.core.actions import (
     DEFAULT_CLEARANCE_RANGE,
     DEFAULT_STEP_LENGTH_RANGE,
@@ -36,8 +24,8 @@ from exoped_env.core.actuators import (
     DEFAULT_KP,
     PHYSICS_DT,
 )
-from exoped_env.core.gait import DEFAULT_MIN_REMAINING, GaitGenerator
-from exoped_env.core.rewards import RewardWeights
+from exoped_env.core.gait import DEFAULT_MIN_REMAINING
+from exoped_env.face import ExopedFace, keyword_defaults, make_core
 from exoped_env.model import (
     ANKLE_DAMPING,
     ANKLE_STIFFNESS,
@@ -45,6 +33,17 @@ from exoped_env.model import (
     SUPPORT_DAMPING,
     SUPPORT_STIFFNESS,
 )
+
+__all__ = [
+    "OBSTACLES_STEP_LENGTH_RANGE",
+    "PILOT_BMI_RANGE",
+    "PILOT_HEIGHT_RANGE",
+    "SPEED_COMMAND_RANGE",
+    "ExopedEnv",
+    "ExopedObstaclesEnv",
+    "keyword_defaults",
+    "make_core",
+]
 
 #: m, the patients' heights drawn per episode (1.55 m: 5th percentile women, 1.95 m: 99th men)
 PILOT_HEIGHT_RANGE = (1.55, 1.95)
@@ -57,11 +56,9 @@ SPEED_COMMAND_RANGE = (0.1, 0.3)
 #: ahead of the other, room for the stance toe, an obstacle and the landing heel.
 OBSTACLES_STEP_LENGTH_RANGE = (0.0, 1.0)
 # what a user may write into env.data between ticks (state, pushes, forces); it reaches the
-# simulation at the next step or reset
-_USER_FIELDS = ("qpos", "qvel", "act", "xfrc_applied", "qfrc_applied")
 
 
-class ExopedEnv(gym.Env):
+class ExopedEnv(ExopedFace):
     """Exoped-v1: walk a patient in the Exoped exoskeleton on level ground at the commanded speed.
 
     Each episode draws a patient (height and body mass index, Winter's segment fractions:
@@ -250,8 +247,6 @@ class ExopedEnv(gym.Env):
     - v0: initial release.
     """
 
-    metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
-
     def __init__(
         self,
         *,
@@ -301,178 +296,6 @@ class ExopedEnv(gym.Env):
     ) -> None:
         kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
         self._set_up(kwargs)
-
-    def _set_up(self, kwargs: dict[str, Any]) -> None:
-        """Check the face's own arguments, then build the tick of one env."""
-        render_mode = kwargs["render_mode"]
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode must be one of {self.metadata['render_modes']} or None, "
-                f"got {render_mode!r}"
-            )
-        self.render_mode = render_mode
-        self.width = int(_check_number("width", kwargs["width"], 16, 4096, "px"))
-        self.height = int(_check_number("height", kwargs["height"], 16, 4096, "px"))
-        self.core = core = make_core(type(self), kwargs, n_envs=1, nthread=1)
-        self.dt = core.dt  # control period (s), as in Gymnasium's envs
-        self.physics_dt = core.physics_dt
-        self.n_substeps = core.n_substeps
-        self.metadata = {**self.metadata, "render_fps": int(round(1.0 / self.dt))}
-        self.action_map = core.action_map
-        self.model = core.model
-        self.index = core.index
-        self.drive = core.drive
-        self.pilot = core.pilot
-        self.observation_structure = core.observation_structure
-        self.action_space = spaces.Box(-1.0, 1.0, shape=(3,), dtype=np.float32)
-        self.observation_space = spaces.Box(
-            -OBS_LIMIT, OBS_LIMIT, shape=(core.n_obs,), dtype=np.float64
-        )
-        self._data: mujoco.MjData | None = None
-        self._renderer = None
-        self._ids = np.zeros(1, dtype=np.intp)
-
-    # ------------------------------------------------------------------ MuJoCo state
-    @property
-    def data(self) -> mujoco.MjData:
-        """The simulation's live MjData, as in Gymnasium's MuJoCo envs.
-
-        It follows the simulation after every step and reset; what a user writes into its
-        state or inputs (``qpos``, ``qvel``, ``act``, ``xfrc_applied``, ``qfrc_applied``)
-        acts from the next step on.
-        """
-        if self._data is None:
-            self._pull()
-        return self._data
-
-    def _pull(self) -> None:
-        """Copy the simulation into ``self._data`` and remember what it held."""
-        self._data = self.core.physics.get_data(0, self._data)
-        self._synced = {name: getattr(self._data, name).copy() for name in _USER_FIELDS}
-
-    def _push(self) -> None:
-        """Write into the simulation what a user changed in ``self._data`` since the pull."""
-        if self._data is None:
-            return
-        # no forward pass here: the next tick's first mj_step computes from the new state
-        # (and reports a bad one as that tick's physics error)
-        batch = self.core.physics.batch
-        for name in _USER_FIELDS:
-            value = getattr(self._data, name)
-            if not np.array_equal(value, self._synced[name], equal_nan=True):
-                batch.bind(name)[0] = value
-
-    @property
-    def patient_model(self) -> mujoco.MjModel:
-        """This episode's MjModel: the patient's body in the exoskeleton (``model`` is the
-        reference pilot's, whose structure and indices every patient's model shares)."""
-        if self.core.pilot_height_range is None:
-            return self.model
-        key = (float(self.core.pilot_height[0]), float(self.core.pilot_mass[0]))
-        cached = getattr(self, "_patient_model", None)
-        if cached is None or cached[0] != key:
-            self._patient_model = (key, self.core.physics.get_model(0))
-        return self._patient_model[1]
-
-    @property
-    def gait(self) -> GaitGenerator:
-        """The gait generator of this env (a face over the tick's batch of one)."""
-        face = getattr(self, "_gait_face", None)
-        if face is None or face._batch is not self.core.gait:
-            face = self._gait_face = GaitGenerator.over(self.core.gait)
-        else:
-            face._set_face()  # this episode's patient's leg lengths
-        return face
-
-    @property
-    def step_length_scale(self) -> float:
-        """This episode's pilot height over the reference (1.75 m): the factor on the action
-        map's step-length range (``action_map.to_action(params, env.step_length_scale)``)."""
-        return float(self.core.step_length_scale[0])
-
-    @property
-    def pilot_height(self) -> float:
-        """This episode's pilot height (m)."""
-        return float(self.core.pilot_height[0])
-
-    @property
-    def pilot_mass(self) -> float:
-        """This episode's pilot mass (kg)."""
-        return float(self.core.pilot_mass[0])
-
-    @property
-    def last_tick(self) -> Any:
-        """What happened in the substeps of the last tick (``batch_env.TickRecord``), or None."""
-        tick = self.core.last_tick
-        return None if tick is None else type(tick)(*(field[0] for field in tick))
-
-    # ------------------------------------------------------------------ gym API
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        super().reset(seed=seed)
-        obs = self.core.reset(self._ids, [seed])
-        if self._data is not None:
-            self._pull()
-        x = float(self.core.physics.qpos[0, self.index.root_qpos[0]])
-        return obs[0].copy(), {"x_position": x}
-
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        a = np.asarray(action, dtype=np.float64).reshape(-1)
-        if a.shape != (3,):
-            raise ValueError(f"action must have 3 entries (Ls, Hs, ts), got shape {a.shape}")
-        if not np.isfinite(a).all():
-            raise ValueError(f"action must be finite, got {a.tolist()}")
-        self._push()
-        result = self.core.step(a[None])
-        if self._data is not None:
-            self._pull()
-        # one env's values: (1,) arrays as Python numbers, (1, ...) arrays as (...) arrays
-        info = {k: v.item() if v.ndim == 1 else v[0].copy() for k, v in result.info.items()}
-        if not info["physics_error"]:
-            del info["physics_error"]
-        if self.render_mode == "human":
-            self.render()
-        return (
-            result.observation[0].copy(),
-            float(result.reward[0]),
-            bool(result.terminated[0]),
-            False,
-            info,
-        )
-
-    # ------------------------------------------------------------------ rendering
-    def render(self) -> np.ndarray | None:
-        if self.render_mode is None:
-            gym.logger.warn("render() called without a render_mode; pass render_mode to make().")
-            return None
-        data = self.data
-        model = self.patient_model
-        if self._renderer is not None and self._renderer.model is not model:
-            self._renderer.close()  # another patient this episode
-            self._renderer = None
-        if self._renderer is None:
-            from gymnasium.envs.mujoco.mujoco_rendering import MujocoRenderer
-
-            self._renderer = MujocoRenderer(
-                model, data, width=self.width, height=self.height, camera_name="track"
-            )
-        self._renderer.data = data
-        mujoco.mj_forward(self._renderer.model, data)
-        return self._renderer.render(self.render_mode)
-
-    def close(self) -> None:
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-
-    def __getstate__(self) -> dict[str, Any]:
-        state = self.__dict__.copy()
-        state["_renderer"] = None  # recreated lazily in the process that renders
-        state["_data"] = None  # pulled again from the simulation on first use
-        state.pop("_synced", None)
-        state.pop("_patient_model", None)  # taken from the simulation again
-        return state
 
 
 class ExopedObstaclesEnv(ExopedEnv):
@@ -530,6 +353,8 @@ class ExopedObstaclesEnv(ExopedEnv):
     - v0: initial release.
     """
 
+    obstacle_course: ClassVar[bool] = True
+
     def __init__(
         self,
         *,
@@ -548,112 +373,3 @@ class ExopedObstaclesEnv(ExopedEnv):
         kwargs.update(own)
         self._set_up(kwargs)
         self.obstacle_depth = self.core.obstacles.depth  # m, for baselines that plan steps
-
-
-def keyword_defaults(cls: type[ExopedEnv] = ExopedEnv) -> dict[str, Any]:
-    """Every keyword argument of an exoped env class (its bases' included) with its default."""
-    out: dict[str, Any] = {}
-    for klass in reversed(cls.__mro__):
-        if isinstance(klass, type) and issubclass(klass, ExopedEnv) and "__init__" in vars(klass):
-            for name, p in inspect.signature(klass.__init__).parameters.items():
-                if p.kind is inspect.Parameter.KEYWORD_ONLY:
-                    out[name] = p.default
-    return out
-
-
-_OBSTACLE_KEYS = (
-    "n_obstacles",
-    "obstacle_height_range",
-    "obstacle_spacing_range",
-    "first_obstacle_range",
-    "obstacle_depth",
-    "n_obstacles_observed",
-    "trip_penalty",
-)
-_FACE_KEYS = ("render_mode", "width", "height")
-
-
-def make_core(
-    env_cls: type[ExopedEnv], kwargs: dict[str, Any], n_envs: int, nthread: int | None
-) -> ExopedBatch:
-    """The batched tick of ``n_envs`` envs of ``env_cls`` with the env keyword arguments.
-
-    ``kwargs`` are the keyword arguments of ``env_cls`` (unknown names raise TypeError,
-    missing ones take their defaults); the single env and the vector envs build their tick
-    here, so both check and mean every argument alike.
-    """
-    defaults = keyword_defaults(env_cls)
-    unknown = sorted(set(kwargs) - set(defaults))
-    if unknown:
-        raise TypeError(f"{env_cls.__name__} got unexpected keyword arguments {unknown}")
-    k = {**defaults, **kwargs}
-    for name in (
-        "progress_weight",
-        "smoothness_weight",
-        "effort_weight",
-        "heat_weight",
-        "overload_weight",
-        "slip_weight",
-        "fall_penalty",
-    ):
-        _check_number(name, k[name], 0.0, 1e6)
-    _check_number("jerk_scale", k["jerk_scale"], 1e-6, 1e6, "m/s^3")
-    command = None
-    if k["speed_command_range"] is not None:
-        command = SpeedCommand(
-            speed_range=_check_range("speed_command_range", k["speed_command_range"], 0.0, 1.0),
-            period_range=_check_range(
-                "speed_command_period", k["speed_command_period"], 0.2, 100.0
-            ),
-            stop_probability=_check_number("stop_probability", k["stop_probability"], 0.0, 1.0),
-            filter_time=_check_number("speed_filter_time", k["speed_filter_time"], 0.02, 10.0, "s"),
-            tracking_width=_check_number("tracking_width", k["tracking_width"], 1e-3, 10.0, "m/s"),
-        )
-    tracking = _check_number("tracking_weight", k["tracking_weight"], 0.0, 1e6)
-    for name in (
-        "speed_command_range",
-        "speed_command_period",
-        "stop_probability",
-        "speed_filter_time",
-        "tracking_width",
-        "tracking_weight",
-    ):
-        k.pop(name)
-    obstacles, trip_penalty = None, 5.0
-    if issubclass(env_cls, ExopedObstaclesEnv):
-        n = int(_check_number("n_obstacles", k["n_obstacles"], 1, 64))
-        trip_penalty = _check_number("trip_penalty", k["trip_penalty"], 0.0, 1e6)
-        obstacles = ObstacleSettings(
-            n_obstacles=n,
-            height_range=_check_range(
-                "obstacle_height_range", k["obstacle_height_range"], 0.0, 0.25
-            ),
-            spacing_range=_check_range(
-                "obstacle_spacing_range", k["obstacle_spacing_range"], 0.2, 10.0
-            ),
-            first_range=_check_range("first_obstacle_range", k["first_obstacle_range"], 0.2, 10.0),
-            depth=_check_number("obstacle_depth", k["obstacle_depth"], 0.01, 0.5, "m"),
-            n_observed=int(_check_number("n_obstacles_observed", k["n_obstacles_observed"], 1, n)),
-        )
-    weights = RewardWeights(
-        progress=k.pop("progress_weight"),
-        tracking=tracking,
-        smoothness=k.pop("smoothness_weight"),
-        jerk_scale=k.pop("jerk_scale"),
-        effort=k.pop("effort_weight"),
-        heat=k.pop("heat_weight"),
-        overload=k.pop("overload_weight"),
-        slip=k.pop("slip_weight"),
-        fall_penalty=k.pop("fall_penalty"),
-        trip_penalty=trip_penalty,
-    )
-    for name in _OBSTACLE_KEYS + _FACE_KEYS:
-        k.pop(name, None)
-    return ExopedBatch(
-        n_envs=n_envs,
-        nthread=nthread,
-        obstacles=obstacles,
-        command=command,
-        weights=weights,
-        **k,
-    )

@@ -18,7 +18,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from exoped_env.batch_env import OBS_LIMIT, ExopedBatch
-from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, make_core
+from exoped_env.env import ExopedEnv, ExopedObstaclesEnv
+from exoped_env.face import make_core
 
 __all__ = ["ExopedObstaclesVectorEnv", "ExopedVectorEnv"]
 
