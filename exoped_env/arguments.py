@@ -13,6 +13,7 @@ from typing import Any
 from exoped_env.command import SpeedCommand
 from exoped_env.core.checks import check_number, check_range
 from exoped_env.core.rewards import RewardWeights
+from exoped_env.model import check_model_argument
 from exoped_env.obstacles import ObstacleSettings
 
 #: The face's own keyword arguments (rendering), not the tick's.
@@ -71,7 +72,7 @@ def obstacle_settings(k: dict[str, Any]) -> ObstacleSettings:
         height_range=check_range("obstacle_height_range", k["obstacle_height_range"], 0.0, 0.25),
         spacing_range=check_range("obstacle_spacing_range", k["obstacle_spacing_range"], 0.2, 10.0),
         first_range=check_range("first_obstacle_range", k["first_obstacle_range"], 0.2, 10.0),
-        depth=check_number("obstacle_depth", k["obstacle_depth"], 0.01, 0.5, "m"),
+        depth=check_model_argument("obstacle_depth", k["obstacle_depth"]),
         n_observed=int(check_number("n_obstacles_observed", k["n_obstacles_observed"], 1, n)),
     )
 

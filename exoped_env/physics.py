@@ -17,6 +17,8 @@ import mujoco
 import numpy as np
 from mujoco import batch as mjbatch
 
+from exoped_env.core.checks import check_integer
+
 __all__ = ["BatchPhysics", "PhysicsTick", "default_threads"]
 
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
@@ -91,17 +93,11 @@ class BatchPhysics:
     def __init__(
         self, model: mujoco.MjModel, n_envs: int, n_substeps: int, nthread: int | None = None
     ) -> None:
-        if not (isinstance(n_envs, int | np.integer) and n_envs >= 1):
-            raise ValueError(f"n_envs must be an integer >= 1, got {n_envs!r}")
-        if not (isinstance(n_substeps, int | np.integer) and n_substeps >= 1):
-            raise ValueError(f"n_substeps must be an integer >= 1, got {n_substeps!r}")
-        threads = default_threads() if nthread is None else nthread
-        if not (isinstance(threads, int | np.integer) and threads >= 1):
-            raise ValueError(f"nthread must be an integer >= 1, got {nthread!r}")
         self.model = model
-        self.n_envs = int(n_envs)
-        self.n_substeps = int(n_substeps)
-        self.nthread = min(int(threads), self.n_envs)
+        self.n_envs = check_integer("n_envs", n_envs, 1)
+        self.n_substeps = check_integer("n_substeps", n_substeps, 1)
+        threads = default_threads() if nthread is None else nthread
+        self.nthread = min(check_integer("nthread", threads, 1), self.n_envs)
         self._make_batch()
 
     def _make_batch(self) -> None:

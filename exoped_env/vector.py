@@ -18,6 +18,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from exoped_env.batch_env import OBS_LIMIT, ExopedBatch
+from exoped_env.core.checks import check_integer
 from exoped_env.env import ExopedEnv, ExopedObstaclesEnv
 from exoped_env.face import make_core
 
@@ -70,13 +71,9 @@ class ExopedVectorEnv(VectorEnv):
             raise ValueError("autoreset_mode must be NEXT_STEP or SAME_STEP, got DISABLED")
         if render_mode not in (None, "rgb_array"):
             raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
-        if max_episode_steps is not None and not (
-            isinstance(max_episode_steps, int | np.integer) and max_episode_steps >= 1
-        ):
-            raise ValueError(f"max_episode_steps must be an int >= 1, got {max_episode_steps!r}")
-        self.num_envs = int(num_envs)
-        if self.num_envs < 1:
-            raise ValueError(f"num_envs must be >= 1, got {num_envs!r}")
+        if max_episode_steps is not None:
+            max_episode_steps = check_integer("max_episode_steps", max_episode_steps, 1)
+        self.num_envs = check_integer("num_envs", int(num_envs), 1)
         self.core: ExopedBatch = make_core(self.env_cls, env_kwargs, self.num_envs, nthread)
         self.env_kwargs = dict(env_kwargs)
         self.max_episode_steps = max_episode_steps
