@@ -86,7 +86,9 @@ class ObstacleCourse:
 
     ROW_STATE = ("obstacle_x", "obstacle_h", "touching", "trip_stride", "trips")
 
-    def __init__(self, settings: ObstacleSettings, physics: BatchPhysics, index: ModelIndex):
+    def __init__(
+        self, settings: ObstacleSettings, physics: BatchPhysics, index: ModelIndex
+    ) -> None:
         n, k = physics.n_envs, settings.n_obstacles
         self.settings, self.physics, self.index = settings, physics, index
         self.obstacle_x = np.zeros((n, k))
