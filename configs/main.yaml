@@ -8,7 +8,7 @@ train:
     total_timesteps: 200000          # about 2-3 min on 2 cores
     train.checkpoint_freq: 50000
     train.eval_freq: 40000
-    train.eval_episodes: 5
+    train.eval_episodes: 10
 evaluate:
   env: null                          # the training env
   policies: [gait_library, scaling, constant, experiment1, experiment2]

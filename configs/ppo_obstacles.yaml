@@ -43,7 +43,7 @@ train:
   checkpoint_freq: 200000
   keep_checkpoints: 3
   eval_freq: 100000
-  eval_episodes: 10
+  eval_episodes: 50     # one env per episode, seeds eval_seed + i (as the test episodes)
   eval_seed: 1000000
   progress_bar: true
   device: cpu

@@ -297,17 +297,7 @@ def _learn(
     callbacks: list[BaseCallback] = [checkpoints]
     eval_env = None
     if config.train.eval_freq > 0:
-        eval_env = normalized(
-            config,
-            # the training env's wrapper structure (VecNormalize syncs through it): one env
-            make_vec_env(
-                config,
-                seed=config.train.eval_seed,
-                n_envs=1,
-                vec_env="batched" if config.env.vec_env == "batched" else "dummy",
-            ),
-            training=False,
-        )
+        eval_env = make_eval_env(config)
         evaluation = SeededEvalCallback(
             eval_env,
             callback_on_new_best=SaveBestStatistics(paths),
@@ -370,6 +360,24 @@ def _abandon(venv: VecEnv) -> None:
     for process in inner.processes:
         process.join(timeout=10)
     inner.closed = True
+
+
+def make_eval_env(config: Config) -> VecEnv:
+    """The validation env: one env per evaluation episode, env ``i`` reset with seed
+    ``train.eval_seed + i`` (the scheme of the held-out evaluation, ``run_episodes``).
+
+    Each evaluation thus runs the same ``eval_episodes`` episodes, each drawn from its own
+    seed: one env running consecutive episodes from one seed would see the patients and
+    commands of a single random stream, not a sample of the task. The wrappers are the
+    training env's (VecNormalize syncs its statistics through them), without updating.
+    """
+    venv = make_vec_env(
+        config,
+        seed=config.train.eval_seed,
+        n_envs=config.train.eval_episodes,
+        vec_env="batched" if config.env.vec_env == "batched" else "dummy",
+    )
+    return normalized(config, venv, training=False)
 
 
 def _close(*envs: VecEnv | None) -> None:

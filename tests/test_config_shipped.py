@@ -112,7 +112,7 @@ _NORMALIZE_OBS = {**_NORMALIZE, "reward": False}
 _TRAIN = {"eval_seed": 1000000, "progress_bar": True, "device": "cpu", "torch_threads": 1}
 _TRAIN |= {"log_interval": 1, "verbose": 1}
 _TRAIN_STUDY = {"checkpoint_freq": 200000, "keep_checkpoints": 3, "eval_freq": 100000}
-_TRAIN_STUDY |= {"eval_episodes": 10, **_TRAIN}
+_TRAIN_STUDY |= {"eval_episodes": 50, **_TRAIN}
 _LEVEL = {"id": "Exoped-v1", "n_envs": 16, "vec_env": "batched", "max_episode_steps": None}
 _LEVEL |= {"residual": None, "n_kwargs": 43, "differ": {}}
 _OBSTACLES = {**_LEVEL, "id": "ExopedObstacles-v1", "n_kwargs": 50}
@@ -132,7 +132,7 @@ EXPECTED: dict[str, tuple[str, int, int, dict, dict, dict, dict]] = {
         _PPO_GSDE,
         _LEVEL,
         {**_NORMALIZE},
-        {**_TRAIN_STUDY, "checkpoint_freq": 50000, "eval_freq": 40000, "eval_episodes": 5},
+        {**_TRAIN_STUDY, "checkpoint_freq": 50000, "eval_freq": 40000, "eval_episodes": 10},
     ),
     "ppo_exoped.yaml": ("ppo", 0, 1000000, _PPO_GSDE, _LEVEL, _NORMALIZE, _TRAIN_STUDY),
     "ppo_exoped_residual.yaml": (

@@ -320,3 +320,31 @@ def test_shipped_batched_configs_train_with_evaluation(tmp_path, name):
     result = train(config, tmp_path, command=["test"])
     assert result.num_timesteps >= 4096
     assert (result.run_dir / "best_model.zip").is_file()
+
+
+@pytest.mark.parametrize("vec_env", ["batched", "dummy"])
+def test_validation_episodes_are_one_per_seed_like_the_held_out_evaluation(vec_env):
+    """Validation env i starts its episode as a single env reset with eval_seed + i: the
+    validation set samples patients and commands as the test episodes do."""
+    import gymnasium as gym
+    import numpy as np
+    from stable_baselines3.common.vec_env import VecNormalize
+
+    from exoped_rl.training import make_eval_env
+
+    config = load_config(
+        SMOKE, ["train.eval_episodes=3", "train.eval_seed=1000", f"env.vec_env={vec_env}"]
+    )
+    venv = make_eval_env(config)
+    try:
+        assert venv.num_envs == 3
+        first = venv.reset()
+        raw = venv.get_original_obs() if isinstance(venv, VecNormalize) else first
+        for i in range(3):
+            single = gym.make(config.env.id, **config.env.kwargs)
+            expected, _ = single.reset(seed=1000 + i)
+            single.close()
+            np.testing.assert_array_equal(raw[i], expected)
+        assert not np.array_equal(raw[0], raw[1])
+    finally:
+        venv.close()
