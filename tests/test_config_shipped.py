@@ -268,4 +268,5 @@ def test_shipped_run_folder_configs_load_as_trained(path):
     config = with_env_kwargs(config_from_dict(load_yaml(ROOT / path)))
     algo, _, total, kwargs, env, normalize, train = EXPECTED[source]
     env = {**env, "n_kwargs": None}
-    _check(config, (algo, seed, total, kwargs, env, normalize, {**train, "progress_bar": False}))
+    train = {**train, "progress_bar": False, "eval_episodes": 10}  # validated on 10 then
+    _check(config, (algo, seed, total, kwargs, env, normalize, train))
