@@ -34,10 +34,10 @@ from benchmarks.benchmark import (
     WALKER_ID,
     Contender,
     Goal,
-    _make_vec_env,
     exoped_rtf,
     interleave,
     machine_info,
+    make_bench_vec_env,
     paired_ratio,
     vec_env_rate,
     walker_rtf,
@@ -124,7 +124,7 @@ def vector_rate(n: int, steps: int, nthread: int) -> tuple[Contender, Contender]
 
 def subproc_rate(env_id: str, steps: int) -> tuple[Contender, Any]:
     """``benchmark.py``'s SubprocVecEnv(2) env-rate contender, and its vector env."""
-    venv = _make_vec_env(env_id)
+    venv = make_bench_vec_env(env_id)
     key = "exoped" if env_id == EXOPED_ID else "walker"
     return vec_env_rate(venv, env_id, steps)._replace(name=f"subproc_{key}"), venv
 

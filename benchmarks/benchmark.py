@@ -485,7 +485,8 @@ def ruckig_cost(cycles: int) -> Contender:
 # ----------------------------------------------------------------------------- group: vec
 
 
-def _make_vec_env(env_id: str) -> Any:
+def make_bench_vec_env(env_id: str) -> Any:
+    """SB3 SubprocVecEnv of N_WORKERS copies of ``env_id``: the process-parallel contender."""
     from stable_baselines3.common.vec_env import SubprocVecEnv
 
     venv = SubprocVecEnv([functools.partial(_make_env, env_id)] * N_WORKERS)
@@ -788,7 +789,7 @@ def run(sizes: Sizes, groups: Sequence[str] = GROUPS, trace_memory: bool = False
             ]
         )
     if "vec" in groups or "ppo" in groups:
-        venvs = {env_id: _make_vec_env(env_id) for env_id in (EXOPED_ID, WALKER_ID)}
+        venvs = {env_id: make_bench_vec_env(env_id) for env_id in (EXOPED_ID, WALKER_ID)}
         try:
             if "vec" in groups:
                 _progress(f"SubprocVecEnv with {N_WORKERS} workers")

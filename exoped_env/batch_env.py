@@ -26,7 +26,7 @@ import numpy as np
 from exoped_env.command import CommandTracker, SpeedCommand, command_observation
 from exoped_env.core.actions import ActionMap
 from exoped_env.core.actuators import DriveParams
-from exoped_env.core.checks import check_number, check_range
+from exoped_env.core.checks import check_number
 from exoped_env.core.gait import BatchGaitGenerator
 from exoped_env.core.rewards import RewardWeights
 from exoped_env.drives import Drives
@@ -71,11 +71,6 @@ __all__ = [
 ]
 
 CONTROL_DT = 0.02  # s, default control tick (50 Hz)
-
-# Former private checkers of this module, kept for the modules that still import them; new
-# code imports exoped_env.core.checks.
-_check_number = check_number
-_check_range = check_range
 
 
 class TickRecord(NamedTuple):

@@ -222,7 +222,7 @@ def evaluate(
     # Baselines read the env they drive (action ranges, dt, foot): built on the evaluation env
     models = [p.policy for p in loaded]
     for p, model in zip(loaded, models, strict=True):
-        p.policy = _policy_on(p, model, env)
+        p.policy = policy_on(p, model, env)
     seeds = [seed + i for i in range(episodes)]
     results: dict[str, Any] = {
         "env_id": env_id,
@@ -247,7 +247,7 @@ def evaluate(
             seeds,
             deterministic=deterministic,
             max_episode_steps=max_episode_steps,
-            make_policy=lambda venv, p=p, model=model: _policy_on(p, model, venv),
+            make_policy=lambda venv, p=p, model=model: policy_on(p, model, venv),
         )
         if plots or video:  # episode 0 once more in the single env, recorded (and rendered)
             render = video_every if video else 0
@@ -297,7 +297,7 @@ def evaluate(
     return Evaluation(results, table, files)
 
 
-def _policy_on(p: LoadedPolicy, model: Any, env: Any) -> Any:
+def policy_on(p: LoadedPolicy, model: Any, env: Any) -> Any:
     """``p`` driving ``env`` (a single or a vector env): a baseline, a residual run through
     its baseline, or the loaded ``model`` itself."""
     if p.kind == "baseline":

@@ -207,7 +207,7 @@ class ConstantGait(BaselinePolicy):
     ) -> None:
         super().__init__(context)
         self.params = GaitParams(step_length, clearance, step_time)
-        _check_in_map(self.params, self.action_map)
+        check_in_map(self.params, self.action_map)
         self._row = np.array([[step_length, clearance, step_time]], dtype=np.float64)
 
     def _values(self, observations: np.ndarray, starts: np.ndarray) -> np.ndarray:
@@ -227,7 +227,7 @@ class SchedulePolicy(BaselinePolicy):
         if not schedule or schedule[0][0] != 0.0:
             raise ValueError("schedule must be non-empty and start at t = 0 s")
         for _, params in schedule:
-            _check_in_map(params, self.action_map)
+            check_in_map(params, self.action_map)
         self.schedule = schedule
         self.name = name
         self._ticks = np.zeros(0, dtype=np.int64)
@@ -252,7 +252,7 @@ def experiment_policy(context: GaitContext, experiment: str) -> SchedulePolicy:
     return SchedulePolicy(context, SCHEDULES[experiment][0], name=experiment)
 
 
-class _StrideHeld(BaselinePolicy):
+class StrideHeld(BaselinePolicy):
     """Parameters chosen per env at each stride's start (``_choose``) and held through it."""
 
     def _resize(self, n: int) -> None:
@@ -272,7 +272,7 @@ class _StrideHeld(BaselinePolicy):
         raise NotImplementedError
 
 
-class _PilotAndCommand(_StrideHeld):
+class _PilotAndCommand(StrideHeld):
     """A stride-held gait of the observed pilot height and commanded speed.
 
     Both are read where the env's observation structure puts them; an env that observes
@@ -299,7 +299,7 @@ class _PilotAndCommand(_StrideHeld):
         return heights, speeds
 
 
-def _check_in_map(params: GaitParams, action_map: ActionMap) -> None:
+def check_in_map(params: GaitParams, action_map: ActionMap) -> None:
     """Fail if gait parameters lie outside the env's action ranges (they would be clipped)."""
     for name, value in (
         ("step_length", params.step_length),
@@ -338,7 +338,7 @@ class ScalingRule(_PilotAndCommand):
     ) -> None:
         super().__init__(context, nominal_speed, pilot_height)
         self.step_fraction = check_number("step_fraction", step_fraction, 0.0, 1.2)
-        _check_in_map(GaitParams(0.0, clearance, self.action_map.step_time[1]), self.action_map)
+        check_in_map(GaitParams(0.0, clearance, self.action_map.step_time[1]), self.action_map)
         self.clearance = float(clearance)
 
     def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
@@ -398,7 +398,7 @@ class GaitLibrary(_PilotAndCommand):
         )  # (height bands, speed bands, 3)
         for row in self.gaits:
             for values in row:
-                _check_in_map(GaitParams(*values.tolist()), self.action_map)
+                check_in_map(GaitParams(*values.tolist()), self.action_map)
         low, high = self.action_map.clearance[0], self.action_map.step_time[1]
         self._stand = np.array([self.action_map.step_length[0], low, high])
 

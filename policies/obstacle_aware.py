@@ -25,12 +25,12 @@ from policies.baselines import (
     GaitContext,
     GaitLibrary,
     ScalingRule,
-    _check_in_map,
-    _StrideHeld,
+    StrideHeld,
+    check_in_map,
 )
 
 
-class ObstacleAwareGait(_StrideHeld):
+class ObstacleAwareGait(StrideHeld):
     """A nominal gait that plans each stride's landing around the obstacles it sees.
 
     The nominal gait of each stride is that of the baseline ``over`` (``"gait_library"``,
@@ -97,8 +97,8 @@ class ObstacleAwareGait(_StrideHeld):
         self.over = over
         self._inner = None if inner[over] is None else inner[over](context)
         nominal = GaitParams(step_length, clearance, step_time)
-        _check_in_map(nominal, self.action_map)
-        _check_in_map(GaitParams(step_length, clearance, crossing_step_time), self.action_map)
+        check_in_map(nominal, self.action_map)
+        check_in_map(GaitParams(step_length, clearance, crossing_step_time), self.action_map)
         if isinstance(n_candidates, bool) or not (
             isinstance(n_candidates, int) and n_candidates >= 2
         ):

@@ -16,7 +16,7 @@ import numpy as np
 
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.rollout import Step, rollout
-from exoped_rl.evaluation import _policy_on
+from exoped_rl.evaluation import policy_on
 from exoped_rl.loading import resolve_policy
 
 
@@ -29,7 +29,7 @@ def reward_terms(env_id: str, spec: str, seeds: list[int]) -> dict[str, float]:
     venv = gym.make_vec(
         env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point", **kwargs
     )
-    policy = _policy_on(loaded, loaded.policy, venv)
+    policy = policy_on(loaded, loaded.policy, venv)
     sums: dict[str, np.ndarray] = {}
 
     def add(step: Step) -> None:
