@@ -25,42 +25,47 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal, NamedTuple
+from typing import Annotated, Any, Literal, NamedTuple
 
-from exoped_rl.config import from_dict, load_config, load_yaml
+from pydantic import Field
+
+from exoped_rl.config import load_config, load_yaml
+from exoped_rl.config.validation import Bool, Int, Section, Str, interval, validated
+
+_AT_LEAST_ONE = Annotated[Int, interval(1)]
 
 
-@dataclass(frozen=True)
-class JobTrain:
+class JobTrain(Section):
     """Which training config, with which changes."""
 
-    config: str
-    overrides: dict[str, Any] = field(default_factory=dict)
+    config: Str  # relative to the job file
+    overrides: dict[Str, Any] = Field(default_factory=dict)  # dotted keys of that config
 
 
-@dataclass(frozen=True)
-class JobEvaluate:
+class JobEvaluate(Section):
     """How to evaluate the trained run, and against what."""
 
-    env: str | None = None
-    policies: tuple[str, ...] = ("experiment1", "experiment2", "constant")
-    episodes: int = field(default=5, metadata={"range": (1, None, False, False)})
-    seed: int = field(default=0, metadata={"range": (0, 2**31 - 1, False, False)})
+    env: Str | None = None  # None: the training env
+    policies: Annotated[tuple[Str, ...], Field(min_length=1)] = (
+        "experiment1",
+        "experiment2",
+        "constant",
+    )
+    episodes: _AT_LEAST_ONE = 5
+    seed: Annotated[Int, interval(0, 2**31 - 1)] = 0
     which: Literal["best", "final"] = "best"
-    video: bool = False
-    video_every: int = field(default=2, metadata={"range": (1, None, False, False)})
-    max_episode_steps: int | None = field(default=None, metadata={"range": (1, None, False, False)})
+    video: Bool = False
+    video_every: _AT_LEAST_ONE = 2  # frames: every n-th control step
+    max_episode_steps: _AT_LEAST_ONE | None = None  # None: the env's own limit
 
 
-@dataclass(frozen=True)
-class JobConfig:
+class JobConfig(Section):
     """A main job: training, then evaluation."""
 
     train: JobTrain
-    evaluate: JobEvaluate = field(default_factory=JobEvaluate)
-    out: str = "results/main"
+    evaluate: JobEvaluate = Field(default_factory=JobEvaluate)
+    out: Str = "results/main"
 
 
 class JobResult(NamedTuple):
@@ -71,7 +76,7 @@ class JobResult(NamedTuple):
 
 def load_job(path: Path | str) -> JobConfig:
     """Read and validate a job file (strict, like training configs)."""
-    return from_dict(JobConfig, load_yaml(path))
+    return validated(JobConfig, load_yaml(path))
 
 
 def run_job(

@@ -2,10 +2,8 @@
 
 from __future__ import annotations
 
-import dataclasses
 import inspect
 from pathlib import Path
-from typing import Literal
 
 import pytest
 import yaml
@@ -259,32 +257,6 @@ def test_learning_rate_schedule_and_action_noise_become_sb3_objects():
     assert "lr_schedule" not in kwargs
     assert isinstance(kwargs["action_noise"], OrnsteinUhlenbeckActionNoise)
     assert kwargs["action_noise"]._sigma.tolist() == [0.2, 0.2, 0.2]
-
-
-@dataclasses.dataclass(frozen=True)
-class Inner:
-    episodes: int = dataclasses.field(default=5, metadata={"range": (1, None, False, False)})
-    which: Literal["best", "final"] = "best"
-
-
-@dataclasses.dataclass(frozen=True)
-class Outer:
-    name: str
-    inner: Inner = dataclasses.field(default_factory=Inner)
-    tags: tuple[str, ...] = ("a",)
-
-
-def test_from_dict_validates_dataclasses_with_range_metadata():
-    """exoped_rl.job's job files are dataclasses: strict as the config sections."""
-
-    value = cfg.from_dict(Outer, {"name": "x", "inner": {"episodes": 3.0}, "tags": ["b"]})
-    assert value == Outer("x", Inner(3), ("b",)) and type(value.inner) is Inner
-    with pytest.raises(ConfigError, match=r"^inner.episodes must be >= 1, got 0$"):
-        cfg.from_dict(Outer, {"name": "x", "inner": {"episodes": 0}})
-    with pytest.raises(ConfigError, match=r"^inner.episode: unknown key \(did you mean"):
-        cfg.from_dict(Outer, {"name": "x", "inner": {"episode": 1}})
-    with pytest.raises(ConfigError, match=r"^name is required$"):
-        cfg.from_dict(Outer, {})
 
 
 # --- YAML -----------------------------------------------------------------------------------

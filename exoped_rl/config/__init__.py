@@ -65,7 +65,7 @@ from exoped_rl.config.sources import (
     parse_value,
     plain,
 )
-from exoped_rl.config.validation import ConfigError, from_dict, validated
+from exoped_rl.config.validation import ConfigError, validated
 
 __all__ = [
     "OWN_HYPERPARAMS",
@@ -86,7 +86,6 @@ __all__ = [
     "constructor_kwargs",
     "dump_yaml",
     "env_parameters",
-    "from_dict",
     "hyperparams_model",
     "load_config",
     "load_yaml",

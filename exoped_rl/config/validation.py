@@ -12,22 +12,10 @@ dotted key, what was expected and what came::
 
 from __future__ import annotations
 
-import dataclasses
 import difflib
-import functools
 import math
-import types
 from collections.abc import Callable, Mapping, Sequence
-from typing import (
-    Annotated,
-    Any,
-    Literal,
-    TypeVar,
-    Union,
-    get_args,
-    get_origin,
-    get_type_hints,
-)
+from typing import Annotated, Any, TypeVar, Union, get_args
 
 from pydantic import (
     AfterValidator,
@@ -36,13 +24,11 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Discriminator,
-    Field,
     Strict,
     StrictBool,
     StrictStr,
     Tag,
     ValidationError,
-    create_model,
     model_validator,
 )
 from pydantic_core import PydanticCustomError
@@ -250,65 +236,3 @@ def validated(model: type[Model], data: Any, prefix: str = "") -> Model:
         return model.model_validate(data)
     except ValidationError as e:
         raise config_error(e, model, prefix) from None
-
-
-# ---------------------------------------------------------------------------------- dataclasses
-def from_dict(cls: type, data: Any, prefix: str = "") -> Any:
-    """Validate ``data`` into ``cls``, strictly: a ``Section`` model, or a dataclass whose
-    fields may carry ``metadata={"range": (low, high, low_open, high_open)}`` (None: no
-    bound), e.g. the job files of ``exoped_rl.job``."""
-    if issubclass(cls, BaseModel):
-        return validated(cls, data, prefix)
-    return _as_dataclass(validated(_dataclass_model(cls), data, prefix))
-
-
-_SCALARS: dict[Any, Any] = {int: Int, float: Float, bool: Bool, str: Str}
-_DATACLASS_OF: dict[type[BaseModel], type] = {}
-
-
-def _strict(hint: Any) -> Any:
-    """``hint`` with strict scalars, and dataclasses replaced by their section models."""
-    if hint in _SCALARS:
-        return _SCALARS[hint]
-    if dataclasses.is_dataclass(hint):
-        return _dataclass_model(hint)
-    origin, args = get_origin(hint), get_args(hint)
-    if not args or origin in (Annotated, Literal):
-        return hint
-    if origin in (Union, types.UnionType):
-        return Union[tuple(_strict(a) for a in args)]  # noqa: UP007
-    return origin[tuple(a if a is Ellipsis else _strict(a) for a in args)]
-
-
-@functools.cache
-def _dataclass_model(cls: type) -> type[BaseModel]:
-    hints = get_type_hints(cls)
-    fields: dict[str, Any] = {}
-    for f in dataclasses.fields(cls):
-        hint = _strict(hints[f.name])
-        checks: list[Any] = []
-        if "range" in f.metadata:
-            low, high, low_open, high_open = f.metadata["range"]
-            low = -math.inf if low is None else low
-            high = math.inf if high is None else high
-            checks.append(interval(low, high, low_open=low_open, high_open=high_open))
-        if get_origin(hints[f.name]) is tuple:
-            checks.append(Field(min_length=1))
-        if checks:
-            hint = Annotated[(hint, *checks)]
-        if f.default is not dataclasses.MISSING:
-            fields[f.name] = (hint, f.default)
-        elif f.default_factory is not dataclasses.MISSING:
-            fields[f.name] = (hint, Field(default_factory=f.default_factory))
-        else:
-            fields[f.name] = (hint, ...)
-    model = create_model(cls.__name__, __base__=Section, **fields)
-    _DATACLASS_OF[model] = cls
-    return model
-
-
-def _as_dataclass(value: Any) -> Any:
-    cls = _DATACLASS_OF.get(type(value))
-    if cls is None:
-        return value
-    return cls(**{name: _as_dataclass(getattr(value, name)) for name in type(value).model_fields})
