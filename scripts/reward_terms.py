@@ -1,15 +1,19 @@
 """Mean over episodes of each reward term's episode sum, for policies on seeded episodes.
 
     python scripts/reward_terms.py --env Exoped-v1 --seed 5000000 --episodes 32 \
-        gait_library pretrained:Exoped-v1 runs/<run>/checkpoints/step_000000300000/model.zip
+        gait_library zero pretrained:Exoped-v1 runs/<run>/checkpoints/step_000000300000/model.zip
 
 Shows where returns differ (tracking against overload, heat, effort...). Each episode i is
-one env of a batch reset with seed + i, as in ``exoped_rl.episodes.run_episodes``.
+one env of a batch reset with seed + i, as in ``exoped_rl.episodes.run_episodes``. ``zero``
+is the zero action. ``--noise STD [--hold N] [--noise-on 2]`` adds Gaussian noise (action
+units, drawn every N ticks, on the given action indices) to each policy's actions: what
+exploration of that size costs around it.
 """
 
 from __future__ import annotations
 
 import argparse
+from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -20,16 +24,33 @@ from exoped_rl.evaluation import policy_on
 from exoped_rl.loading import resolve_policy
 
 
-def reward_terms(env_id: str, spec: str, seeds: list[int]) -> dict[str, float]:
+class Noise(NamedTuple):
+    """Gaussian noise added to the actions."""
+
+    std: float = 0.0  # action units
+    hold: int = 1  # ticks between draws
+    on: tuple[int, ...] = (0, 1, 2)  # action indices
+    seed: int = 0
+
+
+def reward_terms(
+    env_id: str, spec: str, seeds: list[int], noise: Noise | None = None
+) -> dict[str, float]:
     """Mean episode sum of every ``reward_<name>``, of the return and of falls."""
-    single = gym.make(env_id)
-    loaded = resolve_policy(spec, single, env_id)
-    single.close()
-    kwargs = loaded.env_kwargs or {}
-    venv = gym.make_vec(
-        env_id, num_envs=len(seeds), vectorization_mode="vector_entry_point", **kwargs
-    )
-    policy = policy_on(loaded, loaded.policy, venv)
+    noise = Noise() if noise is None else noise
+    kwargs: dict = {}
+    loaded = None
+    if spec != "zero":
+        single = gym.make(env_id)
+        loaded = resolve_policy(spec, single, env_id)
+        single.close()
+        kwargs = loaded.env_kwargs or {}
+    n = len(seeds)
+    venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
+    policy = None if loaded is None else policy_on(loaded, loaded.policy, venv)
+    rng = np.random.default_rng(noise.seed)
+    eps = np.zeros((n, 3))
+    ticks = [0]
     sums: dict[str, np.ndarray] = {}
 
     def add(step: Step) -> None:
@@ -37,10 +58,19 @@ def reward_terms(env_id: str, spec: str, seeds: list[int]) -> dict[str, float]:
         items = {k: v for k, v in step.info.items() if k.startswith("reward_")}
         items |= {"return": step.reward, "falls": step.info["fallen"]}
         for k, v in items.items():
-            sums.setdefault(k, np.zeros(len(seeds)))[m] += np.asarray(v, dtype=np.float64)[m]
+            sums.setdefault(k, np.zeros(n))[m] += np.asarray(v, dtype=np.float64)[m]
 
     def act(obs: np.ndarray, starts: np.ndarray) -> np.ndarray:
-        return policy.predict(obs, episode_start=starts, deterministic=True)[0]
+        if policy is None:
+            actions = np.zeros((n, 3))
+        else:
+            actions = policy.predict(obs, episode_start=starts, deterministic=True)[0]
+        if noise.std > 0.0:
+            if ticks[0] % noise.hold == 0:
+                eps[:, list(noise.on)] = rng.normal(0.0, noise.std, (n, len(noise.on)))
+            actions = np.clip(actions + eps, -1.0, 1.0)
+        ticks[0] += 1
+        return np.asarray(actions, dtype=np.float32)
 
     try:
         rollout(venv, act, seeds, add)
@@ -55,10 +85,18 @@ def main() -> None:
     parser.add_argument("--env", default="Exoped-v1")
     parser.add_argument("--seed", type=int, default=5_000_000)
     parser.add_argument("--episodes", type=int, default=32)
+    parser.add_argument("--noise", type=float, default=0.0, help="action noise std")
+    parser.add_argument("--hold", type=int, default=1, help="ticks between noise draws")
+    parser.add_argument("--noise-on", type=int, nargs="+", default=[0, 1, 2])
     args = parser.parse_args()
+    if args.noise < 0 or args.hold < 1 or not set(args.noise_on) <= {0, 1, 2}:
+        parser.error("--noise must be >= 0, --hold >= 1, --noise-on indices in {0, 1, 2}")
+    if args.episodes < 1:
+        parser.error(f"--episodes must be >= 1, got {args.episodes}")
     seeds = list(range(args.seed, args.seed + args.episodes))
+    noise = Noise(args.noise, args.hold, tuple(args.noise_on))
     for spec in args.policies:
-        terms = reward_terms(args.env, spec, seeds)
+        terms = reward_terms(args.env, spec, seeds, noise)
         print(spec, " ".join(f"{k.removeprefix('reward_')} {v:.1f}" for k, v in terms.items()))
 
 
