@@ -50,7 +50,7 @@ from exoped_env.obstacles import (
 )
 from exoped_env.patients import Patients
 from exoped_env.physics import BatchPhysics
-from exoped_env.setpoints import Setpoints
+from exoped_env.setpoints import PARAMETER_UPDATES, Setpoints
 from exoped_env.walking import LevelWalking
 
 __all__ = [
@@ -159,6 +159,7 @@ class ExopedBatch:
         step_time_range: tuple[float, float],
         peak_mode: str,
         min_remaining: float,
+        parameter_updates: str = "tick",
         kp: float,
         ki: float,
         kd: float,
@@ -184,6 +185,11 @@ class ExopedBatch:
         if not isinstance(torso_support, bool):
             raise ValueError(f"torso_support must be True or False, got {torso_support!r}")
         self.n_envs = n = int(check_number("n_envs", n_envs, 1, 4096))
+        if parameter_updates not in PARAMETER_UPDATES:
+            raise ValueError(
+                f"parameter_updates must be one of {PARAMETER_UPDATES}, got {parameter_updates!r}"
+            )
+        self._parameter_updates = parameter_updates
         self.physics_dt = physics_dt
         self.dt = self.n_substeps * physics_dt
         self.action_map = ActionMap(step_length_range, clearance_range, step_time_range)
@@ -272,6 +278,7 @@ class ExopedBatch:
             self.physics_dt,
             self.n_substeps,
             self.patients.step_length_scale,
+            self._parameter_updates,
         )
         self.last_tick: TickRecord | None = None
         self.last_obs = np.zeros((n, self.n_obs))

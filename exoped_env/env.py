@@ -99,9 +99,11 @@ class ExopedEnv(ExopedFace):
     ``info["action_clipped"]``; NaN or infinite actions raise ``ValueError``. The swing foot
     lands ``Ls / 2`` ahead of the stance foot (a stride from feet together is a half step);
     ``ts`` counts from the start of the current stride, and a cut that would end the stride
-    now ends it ``min_remaining`` later instead. Joint setpoints are clamped to the joint
-    limits, and the drives cannot exceed their voltage, current and thermal limits, whatever
-    the action.
+    now ends it ``min_remaining`` later instead. With ``parameter_updates="stride"`` an
+    action is taken only on the first tick of each stride and held to the stride's end (the
+    agent still acts every tick; the parameters in force are in the observation). Joint
+    setpoints are clamped to the joint limits, and the drives cannot exceed their voltage,
+    current and thermal limits, whatever the action.
 
     ## Observation Space
     ``Box(-10, 10, (29,), float64)`` (``ExopedObstacles-v1`` adds obstacle readings), what
@@ -208,6 +210,7 @@ class ExopedEnv(ExopedFace):
     | step_time_range | (0.7, 4.0) | s | action range of ts |
     | peak_mode | "exact" | - | "exact" or "paper" (eq. 20 as printed) clearance weight |
     | min_remaining | 0.2 | s | shortest end of a stride cut short by ts |
+    | parameter_updates | "tick" | - | "tick": each action in force; "stride": at stride starts |
     | kp, ki, kd | 4000, 4000, 400 | N m/rad, N m/(rad s), N m s/rad | joint PID gains |
     | drive_limits | "full" | - | "full": voltage, current, derating; "peak_only": peak only |
     | ambient_temperature | 25 | deg C | the motors' ambient |
@@ -264,6 +267,7 @@ class ExopedEnv(ExopedFace):
         step_time_range: tuple[float, float] = DEFAULT_STEP_TIME_RANGE,
         peak_mode: str = "exact",
         min_remaining: float = DEFAULT_MIN_REMAINING,
+        parameter_updates: str = "tick",
         kp: float = DEFAULT_KP,
         ki: float = DEFAULT_KI,
         kd: float = DEFAULT_KD,

@@ -48,14 +48,22 @@ class Plan(NamedTuple):
         }
 
 
+#: when a new action changes the gait parameters in force
+PARAMETER_UPDATES = ("tick", "stride")
+
+
 class Setpoints:
     """The action side of the tick of N envs: gait parameters in force ``params`` (N, 3) and
     the last joint references (N, 4, rad); ``ROW_STATE`` names the per-env state.
 
+    ``parameter_updates="tick"`` puts every tick's action in force (the paper's planner
+    takes a change at any instant); ``"stride"`` takes an env's action only on the first
+    tick of each of its strides and holds it to the stride's end (as exoskeletons that
+    switch stored gaits do): no stride is re-timed or re-aimed while it runs.
     The gait generator is passed in at every call: the batch owns it (and a test may swap it).
     """
 
-    ROW_STATE = ("params", "last_reference")
+    ROW_STATE = ("params", "last_reference", "held_stride")
 
     def __init__(
         self,
@@ -64,12 +72,20 @@ class Setpoints:
         physics_dt: float,
         n_substeps: int,
         step_length_scale: np.ndarray,
+        parameter_updates: str = "tick",
     ) -> None:
+        if parameter_updates not in PARAMETER_UPDATES:
+            raise ValueError(
+                f"parameter_updates must be one of {PARAMETER_UPDATES}, got {parameter_updates!r}"
+            )
+        self.per_stride = parameter_updates == "stride"
         self.action_map = action_map
         self.physics_dt, self.n_substeps = physics_dt, n_substeps
         self._low, self._high = joint_range[:, 0].copy(), joint_range[:, 1].copy()
         self.params = self.zero_action_values(step_length_scale)
         self.last_reference = np.zeros((step_length_scale.size, 4))
+        # the stride whose first tick set ``params`` (-1: none yet), for "stride" updates
+        self.held_stride = np.full(step_length_scale.size, -1, dtype=np.int64)
 
     def zero_action_values(self, step_length_scale: np.ndarray) -> np.ndarray:
         """Every env's gait parameters of the zero action, ``(N, 3)``."""
@@ -88,6 +104,7 @@ class Setpoints:
         gait.reset(ids)
         self.last_reference[ids] = self.clip_joints(gait.joint_angles()[ids])
         self.params[ids] = self.zero_action_values(step_length_scale)[ids]
+        self.held_stride[ids] = -1
 
     def gait_action(self, step_length_scale: np.ndarray) -> np.ndarray:
         """The gait parameters in force in action units, ``(N, 3)``."""
@@ -99,6 +116,11 @@ class Setpoints:
         """One tick of ``actions`` (N, 3): checked, mapped, planned, clamped."""
         actions = _checked(actions, step_length_scale.size)
         values, action_clipped = self.action_map.map_batch(actions, step_length_scale)
+        if self.per_stride:
+            stride = gait.stride
+            new = stride != self.held_stride
+            values = np.where(new[:, None], values, self.params)
+            self.held_stride = np.where(new, stride, self.held_stride)
         self.params[:] = values
         # in range by construction: the action map's ranges lie inside gait.PARAM_RANGES
         sample = gait.plan(

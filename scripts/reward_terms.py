@@ -7,7 +7,8 @@ Shows where returns differ (tracking against overload, heat, effort...). Each ep
 one env of a batch reset with seed + i, as in ``exoped_rl.episodes.run_episodes``. ``zero``
 is the zero action. ``--noise STD [--hold N] [--noise-on 2]`` adds Gaussian noise (action
 units, drawn every N ticks, on the given action indices) to each policy's actions: what
-exploration of that size costs around it.
+exploration of that size costs around it. ``--kwarg parameter_updates=stride`` sets an env
+keyword (over a run's own env kwargs).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import NamedTuple
 
 import gymnasium as gym
 import numpy as np
+import yaml
 
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.rollout import Step, rollout
@@ -34,7 +36,11 @@ class Noise(NamedTuple):
 
 
 def reward_terms(
-    env_id: str, spec: str, seeds: list[int], noise: Noise | None = None
+    env_id: str,
+    spec: str,
+    seeds: list[int],
+    noise: Noise | None = None,
+    env_kwargs: dict | None = None,
 ) -> dict[str, float]:
     """Mean episode sum of every ``reward_<name>``, of the return and of falls."""
     noise = Noise() if noise is None else noise
@@ -45,6 +51,7 @@ def reward_terms(
         loaded = resolve_policy(spec, single, env_id)
         single.close()
         kwargs = loaded.env_kwargs or {}
+    kwargs = {**kwargs, **(env_kwargs or {})}
     n = len(seeds)
     venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point", **kwargs)
     policy = None if loaded is None else policy_on(loaded, loaded.policy, venv)
@@ -88,7 +95,16 @@ def main() -> None:
     parser.add_argument("--noise", type=float, default=0.0, help="action noise std")
     parser.add_argument("--hold", type=int, default=1, help="ticks between noise draws")
     parser.add_argument("--noise-on", type=int, nargs="+", default=[0, 1, 2])
+    parser.add_argument(
+        "--kwarg", action="append", default=[], metavar="KEY=VALUE", help="env keyword (YAML)"
+    )
     args = parser.parse_args()
+    env_kwargs = {}
+    for item in args.kwarg:
+        key, sep, value = item.partition("=")
+        if not sep:
+            parser.error(f"--kwarg must be KEY=VALUE, got {item!r}")
+        env_kwargs[key] = yaml.safe_load(value)
     if args.noise < 0 or args.hold < 1 or not set(args.noise_on) <= {0, 1, 2}:
         parser.error("--noise must be >= 0, --hold >= 1, --noise-on indices in {0, 1, 2}")
     if args.episodes < 1:
@@ -96,7 +112,7 @@ def main() -> None:
     seeds = list(range(args.seed, args.seed + args.episodes))
     noise = Noise(args.noise, args.hold, tuple(args.noise_on))
     for spec in args.policies:
-        terms = reward_terms(args.env, spec, seeds, noise)
+        terms = reward_terms(args.env, spec, seeds, noise, env_kwargs)
         print(spec, " ".join(f"{k.removeprefix('reward_')} {v:.1f}" for k, v in terms.items()))
 
 

@@ -14,6 +14,7 @@ clearance_range: [0.02, 0.2]
 step_time_range: [0.7, 4.0]
 peak_mode: exact
 min_remaining: 0.2
+parameter_updates: tick
 kp: 4000.0
 ki: 4000.0
 kd: 400.0
