@@ -114,8 +114,8 @@ _TRAIN |= {"log_interval": 1, "verbose": 1}
 _TRAIN_STUDY = {"checkpoint_freq": 200000, "keep_checkpoints": 3, "eval_freq": 100000}
 _TRAIN_STUDY |= {"eval_episodes": 50, **_TRAIN}
 _LEVEL = {"id": "Exoped-v1", "n_envs": 16, "vec_env": "batched", "max_episode_steps": None}
-_LEVEL |= {"residual": None, "n_kwargs": 43, "differ": {}}
-_OBSTACLES = {**_LEVEL, "id": "ExopedObstacles-v1", "n_kwargs": 50}
+_LEVEL |= {"residual": None, "n_kwargs": 44, "differ": {}}
+_OBSTACLES = {**_LEVEL, "id": "ExopedObstacles-v1", "n_kwargs": 51}
 _OFF_POLICY_ENV = {**_LEVEL, "n_envs": 1, "vec_env": "dummy"}
 _ON_OBSTACLE_AWARE = ("obstacle_aware", 0.3, 0.05)
 _TRAIN_OBSTACLES_RESIDUAL = {"checkpoint_freq": 50000, "keep_checkpoints": 3}
@@ -267,6 +267,8 @@ def test_shipped_run_folder_configs_load_as_trained(path):
     source, seed = RUN_FOLDERS[path]
     config = with_env_kwargs(config_from_dict(load_yaml(ROOT / path)))
     algo, _, total, kwargs, env, normalize, train = EXPECTED[source]
-    env = {**env, "n_kwargs": None}
+    # the run folder lists the env's keywords of then: all but render_mode and the one added
+    # since (parameter_updates, whose default is the behaviour they were trained with)
+    env = {**env, "n_kwargs": env["n_kwargs"] - 2}
     train = {**train, "progress_bar": False, "eval_episodes": 10}  # validated on 10 then
     _check(config, (algo, seed, total, kwargs, env, normalize, train))
