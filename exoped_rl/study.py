@@ -83,9 +83,12 @@ def evaluate_task(
             per_run.append(run_episodes(env_id, kwargs, policy, seeds))
             print(f"  {run_dir.name}: {np.mean([r.metrics['return'] for r in per_run[-1]]):.1f}")
         out["PPO"] = per_run
+    # the baselines drive the task the runs were trained on, through the env's own interface:
+    # how often a learner's action is taken (parameter_updates) is the learner's setting
+    base_kwargs = {k: v for k, v in kwargs.items() if k != "parameter_updates"}
     for spec in baselines:
         episodes = run_episodes(
-            env_id, kwargs, None, seeds, make_policy=lambda v, s=spec: make_baseline(s, v)
+            env_id, base_kwargs, None, seeds, make_policy=lambda v, s=spec: make_baseline(s, v)
         )
         out[spec] = [episodes]
         print(f"  {spec}: {np.mean([r.metrics['return'] for r in episodes]):.1f}")
