@@ -144,6 +144,15 @@ EXPECTED: dict[str, tuple[str, int, int, dict, dict, dict, dict]] = {
         _NORMALIZE,
         {**_TRAIN_OBSTACLES_RESIDUAL, "eval_freq": 25000, "eval_episodes": 3},
     ),
+    "ppo_exoped_stride.yaml": (
+        "ppo",
+        0,
+        500000,
+        _PPO_GSDE,
+        {**_LEVEL, "differ": {"parameter_updates": "stride"}},
+        _NORMALIZE,
+        {**_TRAIN_STUDY, "checkpoint_freq": 100000, "keep_checkpoints": 6, "eval_episodes": 20},
+    ),
     "ppo_obstacles.yaml": ("ppo", 0, 1000000, _PPO_GSDE, _OBSTACLES, _NORMALIZE, _TRAIN_STUDY),
     "ppo_obstacles_residual.yaml": (
         "ppo",
