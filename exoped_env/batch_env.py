@@ -189,7 +189,7 @@ class ExopedBatch:
             raise ValueError(
                 f"parameter_updates must be one of {PARAMETER_UPDATES}, got {parameter_updates!r}"
             )
-        self._parameter_updates = parameter_updates
+        self._per_stride = parameter_updates == "stride"
         self.physics_dt = physics_dt
         self.dt = self.n_substeps * physics_dt
         self.action_map = ActionMap(step_length_range, clearance_range, step_time_range)
@@ -278,7 +278,7 @@ class ExopedBatch:
             self.physics_dt,
             self.n_substeps,
             self.patients.step_length_scale,
-            self._parameter_updates,
+            per_stride=self._per_stride,
         )
         self.last_tick: TickRecord | None = None
         self.last_obs = np.zeros((n, self.n_obs))

@@ -56,10 +56,11 @@ class Setpoints:
     """The action side of the tick of N envs: gait parameters in force ``params`` (N, 3) and
     the last joint references (N, 4, rad); ``ROW_STATE`` names the per-env state.
 
-    ``parameter_updates="tick"`` puts every tick's action in force (the paper's planner
-    takes a change at any instant); ``"stride"`` takes an env's action only on the first
-    tick of each of its strides and holds it to the stride's end (as exoskeletons that
-    switch stored gaits do): no stride is re-timed or re-aimed while it runs.
+    By default every tick's action is put in force (the paper's planner takes a change at
+    any instant, the env's ``parameter_updates="tick"``); ``per_stride`` takes an env's
+    action only on the first tick of each of its strides and holds it to the stride's end
+    (``"stride"``, as exoskeletons that switch stored gaits do): no stride is re-timed or
+    re-aimed while it runs.
     The gait generator is passed in at every call: the batch owns it (and a test may swap it).
     """
 
@@ -72,13 +73,9 @@ class Setpoints:
         physics_dt: float,
         n_substeps: int,
         step_length_scale: np.ndarray,
-        parameter_updates: str = "tick",
+        per_stride: bool = False,
     ) -> None:
-        if parameter_updates not in PARAMETER_UPDATES:
-            raise ValueError(
-                f"parameter_updates must be one of {PARAMETER_UPDATES}, got {parameter_updates!r}"
-            )
-        self.per_stride = parameter_updates == "stride"
+        self.per_stride = per_stride
         self.action_map = action_map
         self.physics_dt, self.n_substeps = physics_dt, n_substeps
         self._low, self._high = joint_range[:, 0].copy(), joint_range[:, 1].copy()
