@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from exoped_env.core import planner
+from exoped_env.core import kinematics, planner
 from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
 from exoped_env.core.gait import LEFT, RIGHT, GaitGenerator, GaitParams, hip_drop
 
@@ -140,16 +140,59 @@ def test_zero_step_length_brings_feet_together():
     np.testing.assert_allclose(end.position[1], LEG, atol=1e-9)
 
 
+def _ik_tolerance(position_error: float, shortest_reach: float) -> tuple[float, float]:
+    """Bounds (hip, knee) in rad on how far IK moves when hip and ankles move by at most
+    ``position_error`` (m), for reaches of at least ``shortest_reach`` (m).
+
+    The reach r of the leg moves by at most dr = 2 sqrt(2) position_error (hip and ankle). The
+    knee satisfies sin^2(flexion / 2) = (LEG^2 - r^2) / (4 l_T l_S), and asin(sqrt(u)) moves by
+    at most (pi / 2) sqrt(du): |d knee| <= pi sqrt(LEG dr / (2 l_T l_S)), the Hoelder-1/2
+    sensitivity of the straight knee. The hip is the ray's angle (moves by <= dr / r) plus
+    acos(A), A = (r^2 + l_T^2 - l_S^2) / (2 l_T r), |dA/dr| <= (1 + |l_S^2 - l_T^2| / r^2) /
+    (2 l_T), and acos moves by at most (pi / sqrt 2) sqrt(dA).
+    """
+    dr = 2.0 * math.sqrt(2.0) * position_error
+    knee = math.pi * math.sqrt(LEG * dr / (2.0 * THIGH * SHANK))
+    slope = (1.0 + abs(SHANK**2 - THIGH**2) / shortest_reach**2) / (2.0 * THIGH)
+    hip = dr / shortest_reach + math.pi / math.sqrt(2.0) * math.sqrt(slope * dr)
+    return hip, knee
+
+
 def test_plan_batch_equals_single_steps():
+    # The same mathematics by two routes: one polynomial at 20 offsets (plan) and 20 steps,
+    # each re-planning from the state reached (Bellman). Each re-plan rounds the polynomial's
+    # O(1 m) coefficients afresh, so positions agree to ~1e3 ulps; velocity and acceleration
+    # are d/dtau over T and T^2 (T >= the 20 ms floor near a stride's end), hence 1e-9.
     rng = np.random.default_rng(3)
     single, batch = GaitGenerator(THIGH, SHANK), GaitGenerator(THIGH, SHANK)
+    position_atol = 1e-12  # m
     for _ in range(150):
         params = GaitParams(rng.uniform(0, 0.8), rng.uniform(0.02, 0.2), rng.uniform(0.6, 3.0))
         ones = [single.step(DT, params) for _ in range(20)]
         many = batch.plan(DT, 20, params)
-        for name in ("position", "velocity", "acceleration", "joints", "swing", "phase"):
-            expected = np.stack([getattr(s, name) for s in ones])
-            np.testing.assert_allclose(getattr(many, name), expected, atol=1e-9, err_msg=name)
+        expected = {name: np.stack([getattr(s, name) for s in ones]) for name in ones[0]._fields}
+        np.testing.assert_allclose(many.position, expected["position"], atol=position_atol)
+        for name in ("velocity", "acceleration"):
+            np.testing.assert_allclose(getattr(many, name), expected[name], atol=1e-9, err_msg=name)
+        for name in ("swing", "stride"):
+            np.testing.assert_array_equal(getattr(many, name), expected[name], err_msg=name)
+        # sample times by one product (plan) or a running sum of dt (steps): ~1e-12 s apart
+        np.testing.assert_allclose(many.phase, expected["phase"], atol=1e-9)
+        # Joints through IK, which is ill-conditioned at the straight knee (every stride ends
+        # there): bounded by its conditioning; forward kinematics is well-conditioned, and the
+        # two joint sets put the ankles at the same place.
+        hips, ankles = many.position[:, 0:2], many.position[:, 2:6].reshape(-1, 2, 2)
+        shortest = np.hypot(*(ankles - hips[:, None]).transpose(2, 0, 1)).min()
+        hip_tol, knee_tol = _ik_tolerance(position_atol, shortest)
+        joints, joints_expected = many.joints, expected["joints"]
+        np.testing.assert_allclose(joints[:, 0::2], joints_expected[:, 0::2], atol=hip_tol)
+        np.testing.assert_allclose(joints[:, 1::2], joints_expected[:, 1::2], atol=knee_tol)
+        for leg in (0, 1):
+            ankle, ankle_expected = (
+                np.stack(kinematics.forward(a[:, 2 * leg], a[:, 2 * leg + 1], THIGH, SHANK), -1)
+                for a in (joints, joints_expected)
+            )
+            np.testing.assert_allclose(ankle, ankle_expected, atol=2 * position_atol)
 
 
 def _random_schedule_run(dt: float, seed: int, ticks: int = 300, tick: float = 0.02):

@@ -10,6 +10,10 @@ generator's batched evaluation) share them.
 
 A planner state is array-like with last axis ``(position, velocity, acceleration)`` (m, m/s,
 m/s^2): :func:`check_state` checks one.
+
+:func:`combine` and :func:`horner` are the products with these tables, elementwise in a fixed
+order: no matrix products, whose rounding depends on the BLAS kernel and on the matrix's shape,
+so every CPU and every batch size computes the same bits.
 """
 
 from __future__ import annotations
@@ -27,6 +31,8 @@ __all__ = [
     "STATE_BASIS",
     "VELOCITY_BASIS",
     "check_state",
+    "combine",
+    "horner",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -75,3 +81,29 @@ def check_state(name: str, value: ArrayLike) -> FloatArray:
             f"got shape {array.shape}"
         )
     return check_array(name, array, unit="m, m/s, m/s^2")
+
+
+def combine(values: FloatArray, basis: FloatArray) -> FloatArray:
+    """``values @ basis`` as a sum over the rows of ``basis`` in order, elementwise.
+
+    ``values`` is ``(..., R)``, ``basis`` ``(R, C)``; returns ``(..., C)``. Equal in exact
+    arithmetic to the matrix product, and the same bits on every BLAS kernel and batch shape.
+    """
+    out = values[..., 0, None] * basis[0]
+    for row in range(1, basis.shape[0]):
+        out += values[..., row, None] * basis[row]
+    return out
+
+
+def horner(coefficients: FloatArray, tau: FloatArray) -> FloatArray:
+    """``sum_p coefficients[..., p, :] * tau**p`` by Horner steps, elementwise.
+
+    ``coefficients`` is ``(..., P, C)`` (power p on axis -2), ``tau`` broadcasts against
+    ``coefficients[..., 0, :]``.
+    """
+    out = coefficients[..., -1, :] * tau
+    for power in range(coefficients.shape[-2] - 2, 0, -1):
+        out += coefficients[..., power, :]
+        out *= tau
+    out += coefficients[..., 0, :]
+    return out

@@ -6,9 +6,10 @@ stride from rest (:func:`paper_peak_weight`); :func:`peak_weight_from_state` fin
 peaks exactly at the wanted height from any current state (for a clearance that changes
 mid-swing), and :func:`peak_weight` gives either for a stride from rest.
 
-The search computes element by element (ufuncs, reductions along a fixed grid, look-ups in
-fixed tables; no matrix products, whose rounding can depend on the matrix's shape), so a row
-of a batch gives the same bits in a batch of any size: what the batched gait generator needs.
+The search and its tables compute element by element (ufuncs, reductions along a fixed grid,
+look-ups in fixed tables; no matrix products, whose rounding can depend on the matrix's shape
+and the BLAS kernel), so a row of a batch gives the same bits in a batch of any size and on
+every kernel: what the batched gait generator needs.
 ``exoped_env.core.planner`` re-exports every public name of this module.
 """
 
@@ -21,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from exoped_env.core.checks import check_array
-from exoped_env.core.minimum_jerk import BUMP_WEIGHT, POSITION_BASIS, POWERS, check_state
+from exoped_env.core.minimum_jerk import BUMP_WEIGHT, POSITION_BASIS, POWERS, check_state, combine
 
 __all__ = [
     "PeakWeight",
@@ -42,7 +43,7 @@ _PEAK_TAU = np.sin(0.5 * np.pi * _PEAK_U) ** 2
 _PEAK_RTOL = 1e-3  # accepted peak error, relative to y_peak - min(y_now, y_final)
 # Hermite rows 1-3 (multiplying ydot T, yddot T^2, y_final - y; row 0, multiplying y, is 1)
 # at every grid point, (3, grid)
-_PEAK_HERMITE = POSITION_BASIS[1:4] @ (_PEAK_TAU[:, None] ** POWERS).T
+_PEAK_HERMITE = combine(_PEAK_TAU[:, None] ** POWERS, POSITION_BASIS[1:4].T).T
 # 1 / (tau^3 (tau - 1)^3) at the interior grid points (the bump is < 0 there, 0 at the ends)
 _PEAK_INVERSE_BUMP = 1.0 / (_PEAK_TAU[1:-1] ** 3 * (_PEAK_TAU[1:-1] - 1.0) ** 3)
 
@@ -63,7 +64,7 @@ def _peak_start_tables() -> tuple[FloatArray, FloatArray, FloatArray]:
     basis = POSITION_BASIS[1:4, :6]  # degree 5
     for order in range(6):
         powers = tau[:, None] ** np.arange(basis.shape[1])
-        taylor[:, order] = (powers @ basis.T).T / math.factorial(order)
+        taylor[:, order] = combine(powers, basis.T).T / math.factorial(order)
         basis = basis[:, 1:] * np.arange(1, basis.shape[1])  # d/dtau
     u, w = tau * (tau - 1.0), 2.0 * tau - 1.0
     bump = np.stack([u**3, 3.0 * u**2 * w, 6.0 * u * (w**2 + u), 2.0 * u**3])

@@ -34,7 +34,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from exoped_env.core import peak
 from exoped_env.core.checks import check_array
-from exoped_env.core.minimum_jerk import BUMP_WEIGHT, POWERS, STATE_BASIS, check_state
+from exoped_env.core.minimum_jerk import BUMP_WEIGHT, STATE_BASIS, check_state, combine, horner
 
 # every public name of peak, re-exported (see __all__)
 from exoped_env.core.peak import PeakWeight as PeakWeight
@@ -85,11 +85,10 @@ def _evaluate(
 ) -> FloatArray:
     """State of the planned polynomial at offsets ``t``; exactly ``final`` for t >= T."""
     safe = np.where(remaining > 0.0, remaining, 1.0)
-    coefficients = (boundary @ STATE_BASIS).reshape(boundary.shape[:-1] + (7, 3))
+    coefficients = combine(boundary, STATE_BASIS).reshape(boundary.shape[:-1] + (7, 3))
     coefficients *= (1.0 / safe)[..., None, None] ** _DERIVATIVE_ORDERS  # d/dt = d/dtau / T
     tau = np.minimum(t / safe, 1.0)
-    powers = tau[..., None] ** POWERS
-    out = (powers[..., None, :] @ coefficients)[..., 0, :]
+    out = horner(coefficients, tau[..., None])
     return np.where((t >= remaining)[..., None], final, out)
 
 
