@@ -26,12 +26,14 @@ R = DRIVE.motor.terminal_resistance
 
 
 # --- drive parameters: hand-checkable numbers ---------------------------------------------
+# The module's formulas in another order: equal to round-off (~1e-16 relative), far inside
+# pytest.approx's rel=1e-6 and assert_allclose's rtol=1e-7 here and below.
 
 
 def test_reflected_inertia_is_rotor_inertia_times_ratio_squared():
     # 3060 g cm^2 = 3.06e-4 kg m^2; x 135^2 = 18225 -> 5.577 kg m^2
     assert DRIVE.reflected_inertia == pytest.approx(3.06e-4 * 135**2)
-    assert DRIVE.reflected_inertia == pytest.approx(5.58, abs=0.01)
+    assert DRIVE.reflected_inertia == pytest.approx(5.58, abs=0.01)  # to its printed digits
 
 
 def test_joint_torque_limits():
@@ -110,7 +112,7 @@ def test_power_is_vectorised_per_joint():
     power = electrical_power(tau, vel)
     assert power.shape == (50, 4)
     scalar = [electrical_power(t, v) for t, v in zip(tau.ravel(), vel.ravel(), strict=True)]
-    np.testing.assert_allclose(power.ravel(), scalar)
+    np.testing.assert_array_equal(power.ravel(), scalar)  # elementwise: the same bits
     assert np.all(copper_loss(tau, vel) >= 0.0)
 
 
@@ -121,6 +123,7 @@ def test_speed_torque_line_from_the_winding():
     # the line reaches zero at the ideal no-load joint speed U / (k_t ratio), ~ the catalogue's
     ideal_no_load = 36 / (KT * 135)
     assert DRIVE.stall_torque / DRIVE.torque_speed_slope == pytest.approx(ideal_no_load)
+    # the catalogue's no-load speed is measured, with friction: 2 % below the ideal
     assert ideal_no_load == pytest.approx(DRIVE.max_joint_speed, rel=0.03)
 
 
@@ -170,7 +173,8 @@ def test_housing_node_settles_on_the_resistor_divider():
     h = np.zeros(4)
     for _ in range(20000):
         h, _ = node.step(h, np.full(4, 48.8))
-    # h = w R2 / (R1 + R2) at equilibrium
+    # h = w R2 / (R1 + R2) at equilibrium: 20000 s is 116 housing time constants (172 s);
+    # the fixed point rounds to ~eps / (1 - decay) ~ 4e-14 relative
     np.testing.assert_allclose(h, 48.8 * 1.89 / (2.99 + 1.89), rtol=1e-9)
 
 

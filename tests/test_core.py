@@ -67,7 +67,7 @@ USE_THE_CORE = textwrap.dedent(
     mapped = ActionMap().to_params(np.array([0.2, -0.5, 0.0]))
     assert not mapped.clipped
     samples = [gait.step(0.02, mapped.params) for _ in range(10)]
-    assert math.isclose(gait.time, 0.2)
+    assert math.isclose(gait.time, 0.2)  # ten 0.02 s ticks: round-off ~1e-16
     assert all(np.isfinite(s.joints).all() and np.isfinite(s.position).all() for s in samples)
     assert samples[-1].stride == 0 and 0.0 < samples[-1].phase < 1.0
     ankle = forward(samples[-1].joints[0], samples[-1].joints[1], lengths.thigh, lengths.shank)

@@ -230,6 +230,8 @@ def test_agrees_with_the_generator_before_batching(peak_mode):
             "left": (run.swing[env] == LEFT).sum(),
         }
         assert counts == expected["counts"]
+        # round-off against the old numbers: ~1e-15 per O(1) value (velocities carry 1 / T),
+        # summed over 3000 samples; measured below 2e-4 of each atol
         np.testing.assert_allclose(batch.state[env, :, 0], expected["position"], rtol=0, atol=1e-11)
         np.testing.assert_allclose(batch.state[env, :, 1], expected["velocity"], rtol=0, atol=1e-9)
         np.testing.assert_allclose(
@@ -268,7 +270,9 @@ def test_envs_with_legs_of_their_own():
     thigh, shank = np.array([0.36, 0.43, 0.5]), np.array([0.38, 0.43, 0.47])
     batch = BatchGaitGenerator(thigh, shank, 3)
     np.testing.assert_array_equal(batch.state[:, 1, 0], thigh + shank)
-    np.testing.assert_allclose(batch.joint_angles(), 0.0, atol=1e-7)  # straight legs
+    # straight legs: a reach within a few ulp of lT + lS gives a knee of up to
+    # sqrt(2 dr (lT + lS) / (lT lS)) <= 7e-8 rad for dr = 4 ulp (Notes of kinematics.inverse)
+    np.testing.assert_allclose(batch.joint_angles(), 0.0, atol=1e-7)
     schedule = random_schedule(5, 60, 3)
     for tick in range(60):
         out = batch.plan(DT, SUBSTEPS, *schedule[:, tick])
@@ -280,8 +284,10 @@ def test_envs_with_legs_of_their_own():
             reached = ~out.ik_clamped[env, :, leg]
             x = out.position[env, :, 2 + 2 * leg] - out.position[env, :, 0]
             y = out.position[env, :, 3 + 2 * leg] - out.position[env, :, 1]
-            np.testing.assert_allclose(ankle.x[reached], x[reached], atol=1e-9)
-            np.testing.assert_allclose(ankle.y[reached], y[reached], atol=1e-9)
+            # unflagged targets lie at most FULL_EXTENSION_TOL outside the annulus, then round-off
+            tol = kinematics.FULL_EXTENSION_TOL
+            np.testing.assert_allclose(ankle.x[reached], x[reached], rtol=0, atol=tol)
+            np.testing.assert_allclose(ankle.y[reached], y[reached], rtol=0, atol=tol)
 
 
 # ------------------------------------------------------------------ shapes and inputs
@@ -301,9 +307,10 @@ def test_shapes_dtypes_and_state_before_planning():
     assert {name: field.shape for name, field in zip(out._fields, out, strict=True)} == shapes
     assert out.swing.dtype == np.int8 and out.stride.dtype == np.int64
     assert out.locked.dtype == bool and out.ik_clamped.dtype == bool
+    # sample times and the phase (t - t0) * (1 / (t_end - t0)), rounded twice: a few ulp
     np.testing.assert_allclose(out.time, np.tile(DT * np.arange(1, 8), (3, 1)), rtol=1e-15)
     np.testing.assert_allclose(batch.stride_end, 1.2)
-    np.testing.assert_array_equal(out.phase[:, -1], batch.time / 1.2)
+    np.testing.assert_allclose(out.phase[:, -1], batch.time / 1.2, rtol=1e-15)
 
 
 def test_checked_parameters_broadcast_and_plan_as_unchecked_ones():

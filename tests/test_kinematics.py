@@ -40,6 +40,8 @@ def _wrapped(angle):
 
 
 # --- hand-checked numbers ---------------------------------------------------------------
+# Away from the straight and the folded knee acos is well-conditioned: angles and positions
+# round off at ~1e-16 (rad, m); the tolerances below leave a factor of 10 or more.
 
 
 @pytest.mark.parametrize(("lt", "ls"), LEGS, ids=LEG_IDS)
@@ -97,6 +99,7 @@ def test_agrees_with_printed_eq3_with_corrected_hip_sign():
         x, y = r * np.sin(ray), -r * np.cos(ray)
         hip, knee = _eq3_corrected(x, y, lt, ls)
         q = inverse(x, y, lt, ls)
+        # Printed eq. (3): acos of A, B within ~1e-3 of +-1 (r >= 1e-3 m inside): ~1e-14 rad.
         np.testing.assert_allclose(_wrapped(q.hip - hip), 0.0, rtol=0, atol=1e-9)
         np.testing.assert_allclose(q.knee, knee, rtol=0, atol=1e-9)
 
@@ -123,6 +126,8 @@ def test_ik_of_fk_returns_the_angles(lt, ls):
     )
     p = forward(hip, knee, lt, ls)
     q = inverse(p.x, p.y, lt, ls)
+    # |knee| >= 1e-5: a reach error dr of a few ulp moves the knee by ~(lT + lS) dr /
+    # (lT lS |knee|) <= 2e-10 rad (Notes of inverse).
     np.testing.assert_allclose(q.hip, hip, rtol=0, atol=1e-9)
     np.testing.assert_allclose(q.knee, knee, rtol=0, atol=1e-9)
     assert not q.clamped.any()
@@ -145,6 +150,7 @@ def test_ik_of_fk_near_straight_knee(lt, ls):
     assert not q.clamped.any()
     assert np.all(q.knee <= 0.0)
     back = forward(q.hip, q.knee, lt, ls)
+    # The angles are exact for a target a few ulp away: 1e-15 m is ~9 ulp of the reach.
     np.testing.assert_allclose(back.x, p.x, rtol=0, atol=1e-15)
     np.testing.assert_allclose(back.y, p.y, rtol=0, atol=1e-15)
 
@@ -160,6 +166,7 @@ def test_ik_of_fk_property(hip, knee, lt, ratio):
     ls = lt * ratio
     p = forward(hip, knee, lt, ls)
     q = inverse(p.x, p.y, lt, ls)
+    # As above, scale-free: (lT + lS)^2 / (lT lS) <= 4.5 gives <= 4.5 eps / 1e-5 ~ 1e-10 rad/ulp.
     assert q.hip == pytest.approx(hip, abs=1e-9)
     assert q.knee == pytest.approx(knee, abs=1e-9)
     assert not q.clamped
@@ -178,6 +185,7 @@ def test_fk_of_ik_inside_the_annulus(lt, ls):
     assert np.all((q.knee <= 0) & (q.knee >= -np.pi))
     assert np.all((q.hip > -np.pi) & (q.hip <= np.pi))
     p = forward(q.hip, q.knee, lt, ls)
+    # Position is well-conditioned even where the angles are not: round-off ~1e-16 m.
     np.testing.assert_allclose(p.x, x, rtol=0, atol=1e-12)
     np.testing.assert_allclose(p.y, y, rtol=0, atol=1e-12)
 
@@ -193,6 +201,7 @@ def test_just_beyond_reach_is_clamped_onto_the_ray(lt, ls):
     x, y = r * np.sin(ray), -r * np.cos(ray)
     q = inverse(x, y, lt, ls)
     assert q.clamped.all()
+    # excess = r - reach cancels: ~1e-16 m of round-off in 1e-6 reach, ~3e-10 relative.
     np.testing.assert_allclose(q.excess, reach * 1e-6, rtol=1e-6)
     np.testing.assert_array_equal(q.knee, 0.0)
     p = forward(q.hip, q.knee, lt, ls)
@@ -230,6 +239,7 @@ def test_tolerance_separates_round_off_from_clamping():
     outside = inverse(0.0, -(reach + 2 * FULL_EXTENSION_TOL), lt, ls)
     assert not inside.clamped and outside.clamped
     assert inside.knee == 0.0 and outside.knee == 0.0
+    # excess = r - reach cancels: ulp(r) ~ 1e-16 m of 5e-10 m, 2e-7 relative.
     assert inside.excess == pytest.approx(0.5 * FULL_EXTENSION_TOL, rel=1e-6)
     assert not inverse(0.0, -(reach + 2e-9), lt, ls, tol=1e-8).clamped
 
@@ -242,6 +252,7 @@ def test_too_close_is_clamped_to_the_folded_leg(lt, ls):
     x, y = r * np.sin(ray), -r * np.cos(ray)
     q = inverse(x, y, lt, ls)
     assert q.clamped.all()
+    # Folded: excess r - inner and positions round off at ~1e-16 m, the knee is pi exactly.
     np.testing.assert_allclose(q.excess, -0.5 * inner, rtol=1e-12)
     np.testing.assert_allclose(q.knee, -np.pi, rtol=0, atol=1e-15)
     p = forward(q.hip, q.knee, lt, ls)
@@ -314,6 +325,7 @@ def test_broadcasting_substeps_by_legs():
     assert p.x.shape == p.y.shape == (20, 2)
     q = inverse(p.x, p.y, thigh, shank)
     assert all(np.shape(v) == (20, 2) for v in q)
+    # |knee| >= 0.25 rad here: well-conditioned, round-off ~1e-15 rad.
     np.testing.assert_allclose(q.hip, hip, atol=1e-9)
     np.testing.assert_allclose(q.knee, np.broadcast_to(knee, (20, 2)), atol=1e-9)
     # Each element equals its own scalar call.
@@ -326,6 +338,7 @@ def test_broadcasting_substeps_by_legs():
 
 def test_integer_and_list_inputs():
     q = inverse([0, 1], [-1, 0], 1, 1)  # equilateral triangles: 60 degrees at the hip
+    # A few ulp of angles up to 2.6 rad (ulp 4.4e-16).
     np.testing.assert_allclose(q.hip, [np.pi / 3, np.pi / 2 + np.pi / 3], atol=1e-15)
     np.testing.assert_allclose(q.knee, [-2 * np.pi / 3, -2 * np.pi / 3], atol=1e-15)
 
@@ -339,11 +352,12 @@ def test_jacobian_matches_finite_differences(lt, ls):
     hip = rng.uniform(-np.pi / 2, np.pi / 2, 50)
     knee = rng.uniform(KNEE_MIN, 0, 50)
     jac = jacobian(hip, knee, lt, ls)
-    h = 1e-6
+    h = 1e-6  # central differences: truncation ~h^2 ~ 1e-12, round-off ~eps / h ~ 1e-10 m/rad
     d_hip = np.stack(forward(hip + h, knee, lt, ls)) - np.stack(forward(hip - h, knee, lt, ls))
     d_knee = np.stack(forward(hip, knee + h, lt, ls)) - np.stack(forward(hip, knee - h, lt, ls))
     np.testing.assert_allclose(jac[:, :, 0], d_hip.T / (2 * h), atol=1e-8)
     np.testing.assert_allclose(jac[:, :, 1], d_knee.T / (2 * h), atol=1e-8)
+    # LAPACK's 2x2 determinant of entries <= 0.86 m: a few ulp, on any kernel.
     np.testing.assert_allclose(np.linalg.det(jac), lt * ls * np.sin(knee), atol=1e-14)
 
 

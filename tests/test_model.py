@@ -43,6 +43,7 @@ def _kinematics(model, qpos) -> mujoco.MjData:
 
 
 def test_segments_are_winters_fractions():
+    # products and sums of the table's fractions: round-off, far inside pytest.approx's 1e-6
     pilot = PilotParams(height=1.80, mass=80.0)
     assert pilot.thigh_length == pytest.approx(0.245 * 1.80)
     assert pilot.shank_length == pytest.approx(0.246 * 1.80)
@@ -67,7 +68,7 @@ def test_total_mass_is_pilot_plus_exo():
 
 def test_leg_lengths_in_the_compiled_model(model, index):
     lengths = leg_lengths(PilotParams())
-    data = _kinematics(model, standing_qpos(model))
+    data = _kinematics(model, standing_qpos(model))  # MuJoCo's positions: round-off of ~1 m
     for leg in range(2):
         hip, knee, ankle, heel = (
             data.site_xpos[s[leg]]
@@ -114,6 +115,7 @@ def test_forward_kinematics_matches_eq_1(model, index):
             knee = rng.uniform(*JointLimits().knee)
             x = l_t * math.sin(hip) + l_s * math.sin(hip + knee)  # eq. (1)
             y = -l_t * math.cos(hip) - l_s * math.cos(hip + knee)
+            # MuJoCo's quaternion chain against eq. (1): round-off of ~1 m positions
             np.testing.assert_allclose(
                 _ankle_from_hip(model, index, leg, hip, knee), [x, y], atol=1e-12
             )
@@ -123,13 +125,14 @@ def test_forward_kinematics_matches_eq_1(model, index):
 
 
 def test_drives_are_dcmotors_with_the_rotor_as_armature_and_the_peak_current_limit(model, index):
+    # compiled copies and products of the drive's numbers: round-off, inside rtol=1e-7
     drive = DriveParams()
     a = index.actuators
     assert (model.actuator_gaintype[a] == mujoco.mjtGain.mjGAIN_DCMOTOR).all()
     np.testing.assert_allclose(model.actuator_gear[a, 0], 135.0)
     np.testing.assert_allclose(model.actuator_armature[a] * 135.0**2, drive.reflected_inertia)
     np.testing.assert_allclose(model.dof_armature[index.joint_qvel], 0.0)  # not twice
-    assert drive.reflected_inertia == pytest.approx(5.58, abs=0.01)
+    assert drive.reflected_inertia == pytest.approx(5.58, abs=0.01)  # to its printed digits
     np.testing.assert_allclose(index.torque_limit, drive.peak_torque)
     np.testing.assert_array_equal(model.actuator_ctrlnum[a], 2)  # position, velocity setpoints
     n = model.actuator_gear.shape[0]
@@ -198,7 +201,7 @@ def test_standing_qpos_feet_together_on_the_floor(model, index):
     qpos = standing_qpos(model)
     np.testing.assert_array_equal(qpos[index.joint_qpos], 0.0)
     data = _kinematics(model, qpos)
-    ankles = data.site_xpos[index.ankle_sites]
+    ankles = data.site_xpos[index.ankle_sites]  # here and below: round-off of ~1 m positions
     np.testing.assert_allclose(ankles[:, 0], 0.0, atol=1e-12)  # right ankle at x = 0, feet level
     np.testing.assert_allclose(ankles[:, 2], index.ankle_height)
     soles = data.site_xpos[np.concatenate([index.heel_sites, index.toe_sites])]
@@ -236,7 +239,8 @@ def test_sole_runs_from_heel_to_ball_and_the_toes_lie_beyond(model, index):
             data.site_xpos[s[leg], 0] - ankle_x
             for s in (index.heel_sites, index.ball_sites, index.toe_sites)
         )
-        # hand-checkable: 0.25 of 0.266 m behind, 0.475 of it (0.126 m) and 0.75 of it ahead
+        # hand-checkable: 0.25 of 0.266 m behind, 0.475 of it (0.126 m) and 0.75 of it ahead;
+        # MuJoCo's positions round off at ~1e-16 m
         assert heel == pytest.approx(-0.25 * 0.152 * 1.75)
         assert ball == pytest.approx(0.475 * 0.152 * 1.75)
         assert toe == pytest.approx((1.0 - exo.heel_fraction) * length)
@@ -265,6 +269,7 @@ def test_toes_tilted_into_the_floor_carry_no_load(index):
     data.qpos[index.root_qpos[1]] += 0.06
     data.qpos[index.ankle_qpos[0]] = math.radians(-25.0)
     mujoco.mj_forward(model, data)
+    # the figures above, to their mm
     assert data.site_xpos[index.toe_sites[0], 2] == pytest.approx(-0.018, abs=0.001)
     assert data.site_xpos[index.ball_sites[0], 2] == pytest.approx(0.013, abs=0.001)
     touching = {int(g) for c in data.contact[: data.ncon] for g in (c.geom1, c.geom2)}
@@ -348,7 +353,7 @@ def test_stands_for_3_s(torso_support):
     assert worst["pitch"] < math.radians(2.0)
     assert worst["sole_lift"] < 0.003  # m: heels and toes stay down
     assert worst["no_contact"] <= 1  # only the first step, before contact is detected
-    assert worst["torque"] <= worst["limit"] + 1e-9
+    assert worst["torque"] <= worst["limit"] + 1e-9  # clamped: force * gear rounds by ~1e-14
 
 
 def _hung_model() -> mujoco.MjModel:
@@ -403,6 +408,7 @@ def test_dcmotor_runs_the_joint_pid_inside_mj_step_up_to_the_current_limit():
     q, qd = data.qpos[index.joint_qpos], data.qvel[index.joint_qvel]
     law = 4000.0 * (ref - q) + 400.0 * (ref_vel - qd)
     expected = np.clip(law, -drive.peak_torque, drive.peak_torque)
+    # MuJoCo's motor-side PD (gains / gear^2, setpoints x gear): round-off of ~100 N m
     np.testing.assert_allclose(_joint_torque(model, index, data), expected, rtol=1e-9, atol=1e-9)
     assert abs(law[2]) > drive.peak_torque  # the case includes the current limit
     with pytest.raises(ValueError, match="kp"):

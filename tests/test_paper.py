@@ -11,6 +11,7 @@ from exoped_env.core.gait import GaitGenerator
 
 
 def test_fig10_and_fig11_end_on_their_targets():
+    # end times are sums of 1 ms ticks; the closed loop lands to round-off of an O(1) state
     fig10 = paper.tx_run(changes=False)
     assert fig10.time[-1] == pytest.approx(5.0)
     np.testing.assert_allclose(fig10.state[-1], [2.0, 1.0, 1.0], atol=1e-9)
@@ -20,6 +21,7 @@ def test_fig10_and_fig11_end_on_their_targets():
 
 
 def test_fig12_peaks_at_yp_and_fig13_follows_its_changes():
+    # peaks: the search's accepted error, 0.1 % (peak._PEAK_RTOL); ends: the loop lands
     fig12 = paper.ty_run(changes=False)
     assert fig12.state[:, 0].max() == pytest.approx(2.0, rel=1e-3)
     np.testing.assert_allclose(fig12.state[-1], [1.0, 0.0, 0.0], atol=1e-9)
@@ -35,11 +37,11 @@ def test_experiment2_ends_with_left_foot_0p2_ahead_of_right():
     thigh, shank, _ = leg_lengths()
     run = paper.gait_run("experiment2", GaitGenerator(thigh, shank))
     end = run.sample.position[-1]
-    assert end[4] - end[2] == pytest.approx(0.2, abs=1e-9)
+    assert end[4] - end[2] == pytest.approx(0.2, abs=1e-9)  # round-off of ~1 m positions
     assert params_at(EXPERIMENT_2, 10.0).step_time == 2.7
     # the last stride (left) started at 8.5 s and ends 1.2 s after the decision at 10 s
     last = run.sample.stride == run.sample.stride[-1]
-    assert run.time[last][0] == pytest.approx(8.5 + 0.001)
+    assert run.time[last][0] == pytest.approx(8.5 + 0.001)  # a sum of 1 ms ticks
 
 
 @pytest.mark.slow
@@ -63,6 +65,8 @@ def test_the_experiments_table_in_the_docs_is_reproduced(experiment, pelvis_x, r
     """docs/results_v1_fixed_pilot.md's table of the paper's experiments, to its digits."""
     run = paper.simulate_experiment(experiment)
     assert not run.fell
+    # the table's digits: half a unit in the last; a 1-ulp change of the initial pose moves
+    # these by ~3e-6, against margins of ~1e-4
     assert run.pelvis[-1, 0] == pytest.approx(pelvis_x, abs=5e-4)
     rms = np.degrees(np.sqrt(np.mean((run.reference - run.measured) ** 2, axis=0)))
     np.testing.assert_allclose(rms, rms_deg, atol=5e-3)

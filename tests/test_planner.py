@@ -67,6 +67,7 @@ def _assert_step_within_rates(before, after, plan, remaining, dt):
     horizon = min(dt, remaining)
     bound = _max_rates(plan, remaining, horizon) * horizon
     change = np.abs(np.asarray(after) - np.asarray(before))
+    # slack: the 65-sample max vs the true one, round-off of the state and of _plan's solve
     slack = 1e-6 * bound + 1e-9 * np.maximum(np.abs(before), np.abs(after)) + 1e-12
     assert np.all(change <= bound + slack), (change, bound)
 
@@ -133,6 +134,7 @@ def test_fig10_closed_loop_lands_on_target():
     dt, target, state = 0.001, np.array([2.0, 1.0, 1.0]), np.zeros(3)
     for i in range(5000):
         state = tx_step(state, target, 5.0 - i * dt, dt)
+    # Re-planned every tick: the last plan lands on the target to round-off of an O(1) state.
     np.testing.assert_allclose(state, target, rtol=0, atol=1e-9)
 
 
@@ -141,6 +143,7 @@ def test_tx_closed_loop_equals_lemma1_open_loop():
     rng = np.random.default_rng(1)
     start, target, dt, T = rng.normal(size=3), rng.normal(size=3), 0.002, 1.3
     state = start
+    # 600 re-plans of an O(10) state, each rounding at ~1e-15; one evaluation: ~1e-14.
     for i in range(1, 600):
         state = tx_step(state, target, T - (i - 1) * dt, dt)
         open_loop = _eq6_open_loop(start, target, T, i * dt)
@@ -155,6 +158,7 @@ def test_ty_closed_loop_equals_lemma2_open_loop():
     rng = np.random.default_rng(2)
     start, y_final, k, dt, T = rng.normal(size=3), 0.3, -2500.0, 0.002, 0.9
     state = start
+    # 450 re-plans of an O(10) state, each rounding at ~1e-15.
     for i in range(1, 450):
         state = ty_step(state, y_final, k, T - (i - 1) * dt, dt)
         open_loop = _eq15_open_loop(start, y_final, k, T, i * dt)
@@ -167,7 +171,8 @@ def test_ty_closed_loop_equals_lemma2_open_loop():
 def test_tx_trajectory_accurate_for_tiny_and_large_remaining(remaining):
     """The normalised-time form matches exact rational arithmetic of eq. (6).
 
-    Inputs are O(1) in the natural units (m, m/T, m/T^2); so must the errors be.
+    Inputs are O(1) in the natural units (m, m/T, m/T^2); so must the errors be: Hermite
+    coefficients up to 15 summed twice (combine, Horner) give up to ~250 eps, below 1e-13.
     """
     rng = np.random.default_rng(3)
     natural = np.array([1.0, 1.0 / remaining, 1.0 / remaining**2])
@@ -180,6 +185,7 @@ def test_tx_trajectory_accurate_for_tiny_and_large_remaining(remaining):
 
 @pytest.mark.parametrize("remaining", [1e-9, 0.5, 100.0])
 def test_ty_trajectory_accurate_for_tiny_and_large_remaining(remaining):
+    # As for T_x: ~1e2 eps in natural units.
     rng = np.random.default_rng(4)
     natural = np.array([1.0, 1.0 / remaining, 1.0 / remaining**2])
     start, k = rng.normal(size=3) * natural, -1e3 / remaining**6
@@ -192,6 +198,7 @@ def test_ty_trajectory_accurate_for_tiny_and_large_remaining(remaining):
 def test_boundary_values_exact():
     """t = 0 gives the current state; t >= remaining gives exactly the target."""
     state, target, T = np.array([0.3, -1.2, 4.0]), np.array([2.0, 1.0, 1.0]), 0.7
+    # (v0 T) / T and (a0 T^2) / T^2 come back to a few ulp
     np.testing.assert_allclose(tx_trajectory(state, target, T, 0.0), state, rtol=1e-15)
     for t in (T, T + 1e-12, 3.0):
         np.testing.assert_array_equal(tx_trajectory(state, target, T, t), target)
@@ -215,6 +222,7 @@ def test_initial_jerk_of_the_polynomials_is_eq10_and_eq18():
         y = ty_trajectory(state, y_final, k, T, tau * T)[:, 0]
         for positions, law in ((x, tx_jerk(state, target, T)), (y, ty_jerk(state, y_final, k, T))):
             fit = Polynomial.fit(tau, positions, 6, domain=[0, 1], window=[0, 1])
+            # least squares (LAPACK, cond ~2e4), differentiated thrice: ~1e-12 relative
             assert fit.deriv(3)(0.0) / T**3 == pytest.approx(law, rel=1e-7, abs=1e-7)
 
 
@@ -264,6 +272,7 @@ def test_pontryagin_solution_matches_printed_formulas_and_module():
         x_ref = [float(e.subs(point)) for e in (pos_x, vel_x, acc_x)]
         y_ref = [float(e.subs(point)) for e in (pos_y, vel_y, acc_y)]
         state, target = [0.3, -0.8, 2.5], [1.1, 0.4, -1.5]
+        # exact expressions against round-off of values up to O(100): ~1e-14
         np.testing.assert_allclose(tx_trajectory(state, target, 0.8, offset), x_ref, atol=1e-12)
         np.testing.assert_allclose(
             ty_trajectory(state, 1.1, -900.0, 0.8, offset), y_ref, atol=1e-11
@@ -282,6 +291,7 @@ def test_fig11_changing_target_and_final_time_is_continuous():
         remaining = (5.0 if i < 3000 else 4.0) - i * dt
         plan = _plan(state, target, remaining)
         if remaining > 0.01:  # u of eq. (10) is the plan's initial jerk
+            # c3 of _plan's 6x6 solve (LAPACK, cond 8e2): ~1e-13 of the boundary values
             assert plan.deriv(3)(0.0) / remaining**3 == pytest.approx(
                 tx_jerk(state, target, remaining), rel=1e-9, abs=1e-9
             )
@@ -290,6 +300,7 @@ def test_fig11_changing_target_and_final_time_is_continuous():
         if i in (2000, 3000):
             acc_jumps_at_changes.append(abs(new[2] - state[2]))
         state = new
+    # the last tick lands (remaining <= dt) or re-plans to round-off of an O(1) state
     np.testing.assert_allclose(state, [1.0, -0.5, -1.0], rtol=0, atol=1e-9)
     assert max(acc_jumps_at_changes) < 0.05  # a zero-order planner would jump by O(1)
 
@@ -369,6 +380,7 @@ def test_eq20_paper_overshoots_symmetric_step_by_9_4_percent(duration):
     hs = 0.1
     k = peak_weight(duration, 0.0, hs, 0.0, method="paper")
     assert k == pytest.approx(-FIVE_8_FACTORIAL * hs / (2 * duration**6))
+    # dense samples (spacing 5e-5 T) and a parabola through the top three: ~1e-13
     assert _dense_peak([0, 0, 0], 0.0, k, duration) / hs == pytest.approx(70 / 64, rel=1e-9)
 
 
@@ -376,7 +388,7 @@ def test_eq20_paper_undershoots_asymmetric_step():
     """NOTES: y0 = 0, yp = 0.1, yf = 0.09 peaks at about 0.0902 (10 % too low)."""
     k = peak_weight(1.0, 0.0, 0.1, 0.09, method="paper")
     assert k == pytest.approx(-FIVE_8_FACTORIAL * 0.001 / 0.11)
-    assert _dense_peak([0, 0, 0], 0.09, k, 1.0) == pytest.approx(0.0902, abs=1e-4)
+    assert _dense_peak([0, 0, 0], 0.09, k, 1.0) == pytest.approx(0.0902, abs=1e-4)  # NOTES' digits
 
 
 def test_peak_weight_zero_over_zero_gives_zero():
@@ -417,6 +429,7 @@ def test_peak_weight_exact_vectorised_and_no_bump_cases():
     needs_bump = y_peak > np.maximum(y0, y_final)
     assert needs_bump.sum() > 30 and (~needs_bump).sum() > 3
     scale = y_peak - np.minimum(y0, y_final)
+    # the search's accepted peak error, 0.1 % (peak._PEAK_RTOL)
     np.testing.assert_array_less(np.abs(peak - y_peak)[needs_bump], 1e-3 * scale[needs_bump])
     np.testing.assert_array_equal(k[~needs_bump], 0.0)  # no bump needed: k = 0
     # One mechanism: the exact method is peak_weight_from_state from rest.
@@ -465,6 +478,7 @@ def test_peak_weight_from_state_mid_swing_hits_new_peak():
     assert result.reachable.all() and np.all(result.k <= 0)
     peak = _dense_peak(state, y_final, result.k, remaining)
     scale = new_peak - np.minimum(state[:, 0], y_final)
+    # the search's accepted peak error, 0.1 % (peak._PEAK_RTOL)
     np.testing.assert_array_less(np.abs(peak - new_peak), 1e-3 * scale)
 
 
@@ -475,6 +489,7 @@ def test_peak_weight_from_state_keeps_the_current_plan():
     peak_left = _dense_peak(state, y_final, k, remaining)
     before_peak = peak_left > state[:, 0] + 1e-4  # the bump is still ahead
     result = peak_weight_from_state(state, peak_left, y_final, remaining)
+    # the solved k is stationary in the peak time (grid and a Newton step): 7e-7 measured
     np.testing.assert_allclose(result.k[before_peak], k[before_peak], rtol=1e-5)
 
 
@@ -493,7 +508,7 @@ def test_peak_weight_from_state_flags_unreachable_peaks():
     np.testing.assert_array_equal(result.k[:4], 0.0)
     assert result.k[4] < 0
     assert _dense_peak(states[1], 0.0, 0.0, 0.4) > 0.1  # unreachable indeed
-    assert _dense_peak(states[4], 0.0, result.k[4], 0.4) == pytest.approx(0.1, rel=1e-3)
+    assert _dense_peak(states[4], 0.0, result.k[4], 0.4) == pytest.approx(0.1, rel=1e-3)  # 0.1 %
 
 
 @pytest.mark.parametrize("start", [[0.0, 0.0, 0.0], [0.03, 0.4, -2.0]])
@@ -504,6 +519,8 @@ def test_eq21_integral_identity(start):
     def area(weight):
         return _gauss_integral(lambda t: ty_trajectory(start, y_final, weight, T, t), T)
 
+    # 8-node Gauss (nodes from an eigensolve, a BLAS dot) of a sextic whose tau^6 term is
+    # k T^6 / 1440 ~ 14 m: round-off ~1e-14 m s against the 0.17 m s difference
     assert area(k) - area(0.0) == pytest.approx(-k * T**7 / FIVE_8_FACTORIAL, rel=1e-12)
 
 
@@ -517,7 +534,7 @@ def test_vectorised_shapes():
     out = tx_trajectory(state, target, remaining, t)
     assert out.shape == (20, 6, 3)
     one = tx_trajectory(state[2], target[2], remaining[2], t[7, 0])
-    np.testing.assert_allclose(out[7, 2], one, rtol=1e-14, atol=1e-14)
+    np.testing.assert_array_equal(out[7, 2], one)  # elementwise: the same bits
     assert ty_trajectory(state, 0.1, -5.0, remaining, t).shape == (20, 6, 3)
     assert tx_step(state, target[0], remaining, 0.001).shape == (6, 3)
     assert ty_step(state, rng.random(6), -5.0, remaining, 0.001).shape == (6, 3)
@@ -577,13 +594,12 @@ def test_fused_trajectory_is_tx_with_k0_and_ty_with_rest_target():
     remaining = 0.7
     t = np.linspace(0.0, 0.8, 9)[:, None]
     fused = planner.trajectory(state, target, k, remaining, t)
-    np.testing.assert_allclose(
-        fused[:, :3], planner.tx_trajectory(state[:3], target[:3], remaining, t), atol=1e-12
+    # the same boundary values through the same _evaluate: the same bits
+    np.testing.assert_array_equal(
+        fused[:, :3], planner.tx_trajectory(state[:3], target[:3], remaining, t)
     )
-    np.testing.assert_allclose(
-        fused[:, 3:],
-        planner.ty_trajectory(state[3:], target[3:, 0], k[3:], remaining, t),
-        atol=1e-12,
+    np.testing.assert_array_equal(
+        fused[:, 3:], planner.ty_trajectory(state[3:], target[3:, 0], k[3:], remaining, t)
     )
     with pytest.raises(ValueError, match="k"):
         planner.trajectory(state, target, np.full(6, np.nan), remaining, t)
@@ -611,6 +627,7 @@ def test_batched_trajectory_is_the_fused_trajectory():
             state[:, row].T, target[row], k[row], remaining[row], t[:, row, None]
         )  # (n, m, 3)
         scale = 1.0 + np.abs(expected).max(axis=0)  # per coordinate and derivative
+        # planner_batch's own evaluation of the same polynomials: round-off of that scale
         error = np.abs(out[:, :, row].transpose(0, 2, 1) - expected)
         assert (error <= 1e-12 * scale).all(), error.max()
         late = t[:, row] >= remaining[row]
