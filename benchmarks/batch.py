@@ -212,7 +212,7 @@ def run(sizes: BatchSizes, memory: bool = False) -> dict[str, Any]:
     _progress(f"vector env vs bare batched physics, N in {SIZES_N}, {nthread} threads")
     pairs = [vector_rate(n, sizes.vector_steps, nthread) for n in SIZES_N]
     values = measure([c for pair in pairs for c in pair])
-    _progress("SubprocVecEnv(2): Exoped-v1 and Walker2d-v5")
+    _progress("SubprocVecEnv(2): Exoped-v2 and Walker2d-v5")
     sub_exoped, venv_exoped = subproc_rate(EXOPED_ID, sizes.subproc_steps)
     sub_walker, venv_walker = subproc_rate(WALKER_ID, sizes.subproc_steps)
     try:

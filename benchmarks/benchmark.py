@@ -1,4 +1,4 @@
-"""Speed and memory of Exoped-v1 against Walker2d-v5, bare MuJoCo and Ruckig.
+"""Speed and memory of Exoped-v2 against Walker2d-v5, bare MuJoCo and Ruckig.
 
     python -m benchmarks.benchmark [--quick] [--repeats N] [--warmup N] [--scale S]
                                    [--only GROUP ...] [--json OUT] [--tracemalloc]
@@ -9,7 +9,7 @@ machine load hits them alike; a measurement is the median over the repeats and a
 median of the per-repeat ratios, each pair measured back to back. The groups:
 
 ``rtf``
-    Real-time factor (simulated s per wall s): ``Exoped-v1`` with a constant gait and
+    Real-time factor (simulated s per wall s): ``Exoped-v2`` with a constant gait and
     ``Walker2d-v5`` with random actions, both through ``gym.make`` with their resets; bare
     MuJoCo on Exoped's own model (same timestep) with constant controls, restarted every
     0.2 s from the walking env's state so that it carries the same contacts, as
@@ -26,7 +26,7 @@ median of the per-repeat ratios, each pair measured back to back. The groups:
     ``PPO("MlpPolicy", n_steps=512, batch_size=256, device="cpu")`` training steps per second
     on that vector env.
 ``memory``
-    RSS of one ``Exoped-v1`` over N env steps (random actions, a reset every episode):
+    RSS of one ``Exoped-v2`` over N env steps (random actions, a reset every episode):
     after a warm-up, during and at the end; the process's peak RSS.
 
 The goals of the issue are printed with PASS or FAIL. The output is Markdown, ready for the
@@ -67,7 +67,7 @@ import psutil
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.core.gait import GaitGenerator, GaitParams
 
-EXOPED_ID = "Exoped-v1"
+EXOPED_ID = "Exoped-v2"
 WALKER_ID = "Walker2d-v5"
 GROUPS = ("rtf", "planner", "vec", "ppo", "memory")
 
@@ -245,7 +245,7 @@ def _constant_action(env: gym.Env, params: GaitParams) -> np.ndarray:
 
 
 def exoped_rtf(sim_seconds: float) -> Contender:
-    """Exoped-v1 through gym.make, stepped with the constant gait; resets included."""
+    """Exoped-v2 through gym.make, stepped with the constant gait; resets included."""
     env = gym.make(EXOPED_ID)
     dt = env.unwrapped.dt
     action = _constant_action(env, CONSTANT_GAIT)
@@ -295,7 +295,7 @@ def walker_rtf(sim_seconds: float) -> Contender:
 
 
 class WalkingSnapshots(NamedTuple):
-    """MuJoCo states of Exoped-v1 walking the constant gait, one every ``ticks`` ticks."""
+    """MuJoCo states of Exoped-v2 walking the constant gait, one every ``ticks`` ticks."""
 
     model: mujoco.MjModel
     substeps: int  # physics steps per control tick
@@ -566,7 +566,7 @@ def worker_memory(venv: Any) -> tuple[float, float]:
 def memory_growth(
     steps: int, warmup: int, samples: int = 10, trace: bool = False, seed: int = 0
 ) -> MemoryResult:
-    """RSS of one Exoped-v1 over ``steps`` env steps with random actions and resets.
+    """RSS of one Exoped-v2 over ``steps`` env steps with random actions and resets.
 
     The first sample is taken after ``warmup`` steps (caches, allocator pools and lazy
     imports settled), then ``samples`` more at even intervals; ``gc.collect()`` before the
@@ -768,7 +768,7 @@ def run(sizes: Sizes, groups: Sequence[str] = GROUPS, trace_memory: bool = False
             }
 
     if "rtf" in groups:
-        _progress("real-time factors: Exoped-v1, Walker2d-v5, bare MuJoCo")
+        _progress("real-time factors: Exoped-v2, Walker2d-v5, bare MuJoCo")
         measure(
             [
                 exoped_rtf(sizes.sim_seconds),
@@ -831,7 +831,7 @@ def _format_value(value: float) -> str:
 
 
 def tick_budget(results: Mapping[str, Any], diagnostics: Mapping[str, float]) -> str:
-    """Where an Exoped-v1 control tick's wall time goes, from the medians (µs).
+    """Where an Exoped-v2 control tick's wall time goes, from the medians (µs).
 
     The physics share is the bare ``mj_step(m, d, n_substeps)`` on the same model (the env
     runs a tick's substeps in C, as one MuJoCo rollout); the planner share is ``gait.plan``
@@ -933,7 +933,7 @@ def _json_default(value: Any) -> Any:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(
         prog="python -m benchmarks.benchmark",
-        description="Speed and memory of Exoped-v1 against Walker2d-v5, bare MuJoCo and Ruckig.",
+        description="Speed and memory of Exoped-v2 against Walker2d-v5, bare MuJoCo and Ruckig.",
     )
     parser.add_argument(
         "--quick",

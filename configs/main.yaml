@@ -1,4 +1,4 @@
-# The main job: train PPO on the default task (Exoped-v1: a patient and a speed command per
+# The main job: train PPO on the default task (Exoped-v2: a patient and a speed command per
 # episode) on a short budget in the batched env, evaluate it against the baselines on
 # held-out episodes and write the report (table, interquartile means, curves, plots, videos).
 #   python scripts/main_job.py --config configs/main.yaml

@@ -1,4 +1,4 @@
-# PPO on level ground (Exoped-v1): the default training config.
+# PPO on level ground (Exoped-v2): the default training config.
 #   python train.py --config configs/ppo_exoped.yaml
 # Exploration by generalized state-dependent noise (gSDE), re-sampled every 50 ticks (1 s,
 # about one stride), instead of fresh Gaussian noise every tick: the gait parameters are
@@ -9,7 +9,7 @@ algo: ppo
 seed: 0
 total_timesteps: 1000000     # the learning study's budget per run (docs/learning_protocol.md)
 env:
-  id: Exoped-v1
+  id: Exoped-v2
   # Env constructor kwargs, one to one: the defaults, updated by the
   # inline kwargs (which win), e.g.  kwargs: {fall_penalty: 20.0}
   kwargs_file: env/exoped.yaml

@@ -1,4 +1,4 @@
-# Residual PPO on level ground (Exoped-v1): the agent learns a correction of the best
+# Residual PPO on level ground (Exoped-v2): the agent learns a correction of the best
 # constant gait of the grid search (scripts/grid_search.py, README: Ls 0.8 m, Hs 0.06 m,
 # ts 0.7 s); the env gets clip(gait + 0.3 * agent, -1, 1), 0.05 for the step time
 # (exoped_rl/residual.py).
@@ -7,7 +7,7 @@ algo: ppo
 seed: 0
 total_timesteps: 500000
 env:
-  id: Exoped-v1
+  id: Exoped-v2
   kwargs_file: env/exoped.yaml
   kwargs: {}
   n_envs: 16

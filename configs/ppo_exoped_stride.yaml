@@ -1,4 +1,4 @@
-# PPO on level ground (Exoped-v1) choosing one gait per stride: the env takes an action on the
+# PPO on level ground (Exoped-v2) choosing one gait per stride: the env takes an action on the
 # first tick of each stride and holds it to the stride's end (parameter_updates: stride), so
 # exploration noise never re-times a stride in mid-course. The second learning study's config
 # (docs/learning_protocol.md, "Study 2").
@@ -7,7 +7,7 @@ algo: ppo
 seed: 0
 total_timesteps: 500000
 env:
-  id: Exoped-v1
+  id: Exoped-v2
   kwargs_file: env/exoped.yaml
   kwargs: {parameter_updates: stride}
   n_envs: 16

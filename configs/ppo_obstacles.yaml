@@ -1,4 +1,4 @@
-# PPO on the obstacle course (ExopedObstacles-v1).
+# PPO on the obstacle course (ExopedObstacles-v2).
 #   python train.py --config configs/ppo_obstacles.yaml
 # Exploration by generalized state-dependent noise (gSDE), re-sampled every 50 ticks (1 s,
 # about one stride), instead of fresh Gaussian noise every tick: the gait parameters are
@@ -10,7 +10,7 @@ algo: ppo
 seed: 0
 total_timesteps: 1000000     # the learning study's budget per run (docs/learning_protocol.md)
 env:
-  id: ExopedObstacles-v1
+  id: ExopedObstacles-v2
   # Env constructor kwargs, one to one: the defaults, updated by the
   # inline kwargs (which win), e.g.  kwargs: {fall_penalty: 20.0}
   kwargs_file: env/exoped_obstacles.yaml

@@ -1,4 +1,4 @@
-# Residual PPO on the obstacle course (ExopedObstacles-v1): the agent learns a correction of
+# Residual PPO on the obstacle course (ExopedObstacles-v2): the agent learns a correction of
 # the obstacle_aware baseline's actions; the env gets clip(baseline + 0.3 * agent, -1, 1),
 # 0.05 for the step time (exoped_rl/residual.py). Training starts from a gait that already
 # walks and crosses, so exploration costs few falls; the agent learns what the hand-written
@@ -12,7 +12,7 @@ algo: ppo
 seed: 1
 total_timesteps: 999424
 env:
-  id: ExopedObstacles-v1
+  id: ExopedObstacles-v2
   kwargs_file: env/exoped_obstacles.yaml
   kwargs: {}
   n_envs: 16

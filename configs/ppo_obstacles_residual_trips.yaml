@@ -1,5 +1,5 @@
 # Residual PPO on the obstacle course, trained with trips weighted 3x (trip_penalty 15 in
-# the training env, 5 in ExopedObstacles-v1): configs/ppo_obstacles_residual.yaml otherwise.
+# the training env, 5 in ExopedObstacles-v2): configs/ppo_obstacles_residual.yaml otherwise.
 # Its run 3 beat both baselines on return but tripped more than the best constant gait
 # (5.8 against 4.7), so the training reward asks for fewer trips; evaluation is on the
 # registered env (evaluate.py --env-kwargs configs/env/exoped_obstacles.yaml).
@@ -11,7 +11,7 @@ algo: ppo
 seed: 1
 total_timesteps: 999424
 env:
-  id: ExopedObstacles-v1
+  id: ExopedObstacles-v2
   kwargs_file: env/exoped_obstacles.yaml
   kwargs:
     trip_penalty: 15.0     # x3 of the registered env's 5 (a training reward only)

@@ -3,7 +3,7 @@ algo: ppo
 seed: 0
 total_timesteps: 256
 env:
-  id: Exoped-v1
+  id: Exoped-v2
   kwargs: {}
   n_envs: 2
   vec_env: dummy

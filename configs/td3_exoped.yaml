@@ -1,10 +1,10 @@
-# TD3 on level ground (Exoped-v1).
+# TD3 on level ground (Exoped-v2).
 #   python train.py --config configs/td3_exoped.yaml
 algo: td3
 seed: 0
 total_timesteps: 500000
 env:
-  id: Exoped-v1
+  id: Exoped-v2
   kwargs_file: env/exoped.yaml   # the env kwargs (relative to this file)
   kwargs: {}                     # inline changes, these win
   n_envs: 1

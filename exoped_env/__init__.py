@@ -5,9 +5,10 @@ Importing the package registers the environments with Gymnasium::
     import gymnasium as gym
     import exoped_env  # noqa: F401
 
-    env = gym.make("Exoped-v1")                         # level ground
-    env = gym.make("ExopedObstacles-v1")                # obstacles to step over
-    envs = gym.make_vec("Exoped-v1", num_envs=32)       # 32 in one process, one batched tick
+    env = gym.make("Exoped-v2")                         # level ground
+    env = gym.make("ExopedObstacles-v2")                # obstacles to step over
+    env = gym.make("ExopedWalkTest-v1")                 # as far as the drives allow in 6 min
+    envs = gym.make_vec("Exoped-v2", num_envs=32)       # 32 in one process, one batched tick
 
 The numeric core (``exoped_env.core``: planner, pattern generator, kinematics, drives, rewards,
 action map, body parameters) needs numpy alone: where Gymnasium is not installed, importing the
@@ -19,20 +20,27 @@ try:
 except ImportError:  # the numpy-only core is usable without Gymnasium (and MuJoCo)
     gymnasium = None
 
-__version__ = "0.3.0"
+__version__ = "0.4.0"
 
 MAX_EPISODE_STEPS = 1000  # control ticks: 20 s at the default 20 ms tick
+WALK_TEST_MAX_EPISODE_STEPS = 18000  # control ticks: the walk test's 360 s at 20 ms
 
 if gymnasium is not None:
     gymnasium.register(
-        id="Exoped-v1",
+        id="Exoped-v2",
         entry_point="exoped_env.env:ExopedEnv",
         vector_entry_point="exoped_env.vector:ExopedVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
     gymnasium.register(
-        id="ExopedObstacles-v1",
+        id="ExopedObstacles-v2",
         entry_point="exoped_env.env:ExopedObstaclesEnv",
         vector_entry_point="exoped_env.vector:ExopedObstaclesVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
+    )
+    gymnasium.register(
+        id="ExopedWalkTest-v1",
+        entry_point="exoped_env.env:ExopedWalkTestEnv",
+        vector_entry_point="exoped_env.vector:ExopedWalkTestVectorEnv",
+        max_episode_steps=WALK_TEST_MAX_EPISODE_STEPS,
     )

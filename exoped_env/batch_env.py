@@ -23,6 +23,7 @@ from typing import Any, NamedTuple
 import mujoco
 import numpy as np
 
+from exoped_env.arms import bind_arms
 from exoped_env.command import CommandTracker, SpeedCommand, command_observation
 from exoped_env.core.actions import ActionMap
 from exoped_env.core.actuators import DriveParams
@@ -37,6 +38,7 @@ from exoped_env.observations import (
     OBS_LIMIT,
     TEMPERATURE_SCALE,
     ObsField,
+    elapsed_time_observation,
     inverse_scale,
     normalise,
     pilot_observation,
@@ -48,7 +50,7 @@ from exoped_env.obstacles import (
     add_trip_sensors,
     obstacle_observation,
 )
-from exoped_env.patients import Patients
+from exoped_env.patients import Patients, check_pilot
 from exoped_env.physics import BatchPhysics
 from exoped_env.setpoints import PARAMETER_UPDATES, Setpoints
 from exoped_env.walking import LevelWalking
@@ -110,14 +112,19 @@ def _delegate(part: str, name: str, doc: str) -> property:
 
 
 def _layout(
-    obstacles: ObstacleSettings | None, command: SpeedCommand | None
+    obstacles: ObstacleSettings | None,
+    command: SpeedCommand | None,
+    test_duration: float | None = None,
 ) -> dict[str, ObsField]:
-    """The observation structure: level walking, the obstacles, the command, the pilot."""
+    """The observation structure: level walking, the obstacles, the command, the walk test's
+    clock, the pilot."""
     structure = dict(BASE_OBSERVATION)
     if obstacles is not None:
         structure.update(obstacle_observation(obstacles.n_observed))
     if command is not None:
         structure.update(command_observation(size(structure)))
+    if test_duration is not None:
+        structure.update(elapsed_time_observation(size(structure), test_duration))
     structure.update(pilot_observation(size(structure)))
     return structure
 
@@ -138,7 +145,9 @@ class ExopedBatch:
 
     The keyword arguments are the env's (``ExopedEnv``, whose signature holds their defaults;
     ``env.make_core`` fills them in), plus ``n_envs``, ``nthread``, the reward ``weights`` and,
-    for the obstacle task and the user's intent, ``obstacles`` and ``command``.
+    for the obstacle task and the user's intent, ``obstacles`` and ``command``;
+    ``test_duration`` (s, ``ExopedWalkTestEnv``) observes the time since reset on that scale
+    and sets ``test_ticks``, after which the faces truncate (None: neither).
     """
 
     def __init__(
@@ -169,6 +178,7 @@ class ExopedBatch:
         ankle_damping: float,
         torso_support: bool,
         arm_support: float,
+        arm_damping: float,
         support_stiffness: float,
         support_damping: float,
         friction: float,
@@ -176,6 +186,7 @@ class ExopedBatch:
         fall_height: float,
         max_pitch: float,
         reset_noise_scale: float,
+        test_duration: float | None = None,
     ) -> None:
         physics_dt = check_model_argument("physics_dt", physics_dt)
         control_dt = check_number("control_dt", control_dt, physics_dt, 1.0, "s")
@@ -228,6 +239,7 @@ class ExopedBatch:
             bmi_range=pilot_bmi_range,
             spec_kwargs=spec_kwargs,
             arm_support=check_number("arm_support", arm_support, 0.0, 0.5),
+            arm_damping=check_number("arm_damping", arm_damping, 0.0, 1000.0, "1/s"),
             add_sensors=trip_sensors,
         )
         self.model = self.patients.model
@@ -258,7 +270,12 @@ class ExopedBatch:
         )
         self.tracker = CommandTracker(command, n)
         self.course = None if obstacles is None else ObstacleCourse(obstacles, self.physics, index)
-        self.observation_structure = _layout(obstacles, command)
+        self.test_duration, self.test_ticks = None, None
+        if test_duration is not None:  # the walk test: whole ticks, at least one
+            duration = check_number("test_duration", test_duration, self.dt, 86400.0, "s")
+            self.test_duration = duration
+            self.test_ticks = int(round(self.test_duration / self.dt))
+        self.observation_structure = _layout(obstacles, command, self.test_duration)
         self.n_obs = size(self.observation_structure)
         self._inverse_obs_scale = inverse_scale(self.observation_structure)
         self._set_up_rows()
@@ -267,8 +284,7 @@ class ExopedBatch:
         """Per-env state and the model's addresses the tick reads."""
         n, index = self.n_envs, self.index
         self._root_x = int(index.root_qpos[0])
-        arms = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_ACTUATOR, "arm_support")
-        self._arm_ctrl = int(self.model.actuator_ctrladr[arms]) if arms >= 0 else -1
+        self.arms = bind_arms(self.physics, n, self.physics_dt)
         sensors = index.joint_position_sensors, index.joint_velocity_sensors, index.torque_sensors
         self._q_cols, self._qd_cols, self._tau_cols = (np.asarray(c) for c in sensors)
         self.rngs = [np.random.default_rng() for _ in range(n)]
@@ -282,6 +298,7 @@ class ExopedBatch:
         )
         self.last_tick: TickRecord | None = None
         self.last_obs = np.zeros((n, self.n_obs))
+        self.episode_ticks = np.zeros(n, dtype=np.int64)  # ticks since reset
 
     # ------------------------------------------------------------------ per-env state
     pilot = _delegate("patients", "base", "The model's base pilot (PilotParams).")
@@ -307,6 +324,13 @@ class ExopedBatch:
         """Env ``i`` simulates ``model`` from now on and plans for its legs."""
         self.physics.set_model(np.array([i]), model)
         self.gait.set_legs([i], index.thigh_length, index.shank_length)
+
+    def set_patient(self, i: int, pilot_height: float, pilot_mass: float) -> None:
+        """Env ``i`` walks the pilot of ``pilot_height`` (m) and ``pilot_mass`` (kg) from its
+        next reset on: patients of different size side by side, each as a single env with
+        that pilot fixed. With drawn patients (no ``pilot_height``) each reset draws anew."""
+        pilot = check_pilot(pilot_height, pilot_mass)
+        self.patients.put(int(i), pilot, self._use_patient)
 
     # ------------------------------------------------------------------ reset
     def reset(self, ids: np.ndarray, seeds: list[int | None] | None = None) -> np.ndarray:
@@ -335,9 +359,12 @@ class ExopedBatch:
         self.setpoints.reset(ids, self.gait, self.patients.step_length_scale)
         self.physics.reset(ids, qpos, qvel)
         self.drives.reset(ids)
+        if self.arms is not None:
+            self.arms.reset(ids)
         if self.course is not None:
             self.course.reset(ids, self.rngs)
         self.tracker.reset(ids, self.rngs)
+        self.episode_ticks[ids] = 0
         self.physics.batch.forward(ids)
         obs = self._observation()
         self.last_obs[ids] = obs[ids]
@@ -361,13 +388,14 @@ class ExopedBatch:
             return result
         return self._step(actions, None)
 
-    _ROW_STATE = ("last_obs",)
+    _ROW_STATE = ("last_obs", "episode_ticks")
 
     def _row_owners(self) -> list[Any]:
         """This batch and its parts that hold per-env state (each names it in ROW_STATE)."""
         parts = [self.setpoints, self.drives, self.tracker] + (
             [] if self.course is None else [self.course]
         )
+        parts += [] if self.arms is None else [self.arms]
         return [self, *parts]
 
     def _save_rows(self, rows: np.ndarray) -> dict[str, Any]:
@@ -395,12 +423,15 @@ class ExopedBatch:
         plan, reference = planned.samples, planned.reference
         ctrl = self.physics.control_buffer()
         self.drives.set_setpoints(ctrl, reference, planned.reference_velocity)
-        if self._arm_ctrl >= 0:  # the arms push the pelvis along its planned acceleration
-            arms = self.patients.body_mass[:, None] * plan["acceleration"][:, :, 0]
-            ctrl[:, :, self._arm_ctrl] = arms
+        if self.arms is not None:  # along the pelvis' (hip x) planned motion
+            p = self.patients
+            pelvis = plan["velocity"][:, :, 0], plan["acceleration"][:, :, 0]
+            full = (self.drives.torque_limit >= self.drive.peak_torque).all(axis=1)
+            self.arms.set_controls(ctrl, *pelvis, p.body_mass, p.arm_damping, p.arm_limit, full)
         x_before = self.physics.qpos[:, self._root_x].copy()
         act_before = self.physics.act.copy()
         record = self.physics.tick(ctrl, ids)
+        self.episode_ticks += 1
         ok = record.error == ""
         sensors = record.sensordata
         q = sensors[:, :, self._q_cols]
@@ -408,6 +439,8 @@ class ExopedBatch:
         tau = sensors[:, :, self._tau_cols]
         drives = self.drives.after_tick(ctrl, act_before, record.act, q, qd, tau)
         audit = {**drives.audit, **self.walking.slip(sensors, self.dt)}
+        if self.arms is not None:
+            audit["arm_work"] = self.arms.after_tick(sensors, plan["stride"][:, -1])
 
         x_after = np.where(ok, self.physics.qpos[:, self._root_x], x_before)
         fallen = ok & self.walking.fallen(self.patients.standing_height)
@@ -486,6 +519,8 @@ class ExopedBatch:
         if self.course is not None:
             self.course.observe(obs, self.physics.qpos[:, self._root_x])
         self.tracker.observe(obs, s)
+        if self.test_ticks is not None:  # the walk test's clock, s
+            obs[:, s["elapsed_time"].index.start] = self.episode_ticks * self.dt
         obs[:, s["pilot_height"].index.start] = self.patients.height
         obs[:, s["pilot_mass"].index.start] = self.patients.mass
         return normalise(obs, self._inverse_obs_scale)

@@ -11,6 +11,8 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
+import numpy as np
+
 from exoped_env.batch_env import CONTROL_DT
 from exoped_env.core.actions import (
     DEFAULT_CLEARANCE_RANGE,
@@ -29,6 +31,7 @@ from exoped_env.face import ExopedFace, keyword_defaults, make_core
 from exoped_env.model import (
     ANKLE_DAMPING,
     ANKLE_STIFFNESS,
+    ARM_DAMPING,
     FRICTION,
     SUPPORT_DAMPING,
     SUPPORT_STIFFNESS,
@@ -39,8 +42,10 @@ __all__ = [
     "PILOT_BMI_RANGE",
     "PILOT_HEIGHT_RANGE",
     "SPEED_COMMAND_RANGE",
+    "TEST_DURATION",
     "ExopedEnv",
     "ExopedObstaclesEnv",
+    "ExopedWalkTestEnv",
     "keyword_defaults",
     "make_core",
 ]
@@ -49,17 +54,19 @@ __all__ = [
 PILOT_HEIGHT_RANGE = (1.55, 1.95)
 #: kg/m^2, their body mass index: WHO's normal weight and overweight classes
 PILOT_BMI_RANGE = (18.5, 30.0)
-#: m/s, the commanded walking speeds: the gait library walks every height band at 0.29-0.31 m/s
-#: within 1.2x the drives' continuous rating (``docs/gait_library.md``)
+#: m/s, the commanded walking speeds: the gait library walks every height band at about
+#: 0.3 m/s within 1.2x the drives' continuous rating (``docs/gait_library.md``)
 SPEED_COMMAND_RANGE = (0.1, 0.3)
-#: m, ExopedObstacles-v1's default range of Ls (reference pilot): a foot lands up to 0.5 m
+#: m, ExopedObstacles-v2's default range of Ls (reference pilot): a foot lands up to 0.5 m
 #: ahead of the other, room for the stance toe, an obstacle and the landing heel.
 OBSTACLES_STEP_LENGTH_RANGE = (0.0, 1.0)
+#: s, ExopedWalkTest-v1's test: walk as far as the drives allow in six minutes
+TEST_DURATION = 360.0
 # what a user may write into env.data between ticks (state, pushes, forces); it reaches the
 
 
 class ExopedEnv(ExopedFace):
-    """Exoped-v1: walk a patient in the Exoped exoskeleton on level ground at the commanded speed.
+    """Exoped-v2: walk a patient in the Exoped exoskeleton on level ground at the commanded speed.
 
     Each episode draws a patient (height and body mass index, Winter's segment fractions:
     the simulated body, the planner's leg lengths and the inverse kinematics are all that
@@ -76,11 +83,15 @@ class ExopedEnv(ExopedFace):
     on position and velocity, its 36 V voltage clamp (the speed-torque line), its current
     limit and the winding's heating, all inside ``mj_step``; the housing's slower thermal
     node and the driver's derating of the current limit as the winding heats run once per
-    tick (``exoped_env.core.actuators``). Parameters may change every tick: the planner keeps the
-    motion C2. The MuJoCo model is a sagittal-plane pilot (Winter's anthropometry) wearing
-    the exoskeleton, with passive spring-damper ankles and foot-ground
-    contact; parallel bars hold the torso upright and the pilot's arms on them push the pelvis
-    along its planned motion (``arm_support``, a force limited to a share of body weight).
+    tick (``exoped_env.core.actuators``). Parameters may change every tick: the planner keeps
+    the motion C2. The MuJoCo model is a sagittal-plane pilot (Winter's anthropometry)
+    wearing the exoskeleton, with passive spring-damper ankles and foot-ground contact;
+    parallel bars hold the torso upright and the pilot's arms on them steady the pelvis:
+    they brake it when it moves forward faster than planned, hold it against moving
+    backward, and push it along its planned acceleration only with the energy they absorbed
+    (and not while a drive is derated), so that they never add energy to the walk
+    (``exoped_env.arms``; ``arm_support``, each force limited to a share of body weight;
+    ``arm_damping``). ``info["arm_work"]`` is their work each tick.
 
     ## Action Space
     ``Box(-1, 1, (3,), float32)``, mapped linearly (``ActionMap``, also ``env.action_map``) to
@@ -106,7 +117,7 @@ class ExopedEnv(ExopedFace):
     current and thermal limits, whatever the action.
 
     ## Observation Space
-    ``Box(-10, 10, (29,), float64)`` (``ExopedObstacles-v1`` adds obstacle readings), what
+    ``Box(-10, 10, (29,), float64)`` (``ExopedObstacles-v2`` adds obstacle readings), what
     the exoskeleton senses or knows, each divided by a fixed scale so that typical values are
     O(1), then clipped to [-10, 10]. ``env.observation_structure`` holds this table (name,
     slice, unit, scale) for code that reads observations:
@@ -153,7 +164,7 @@ class ExopedEnv(ExopedFace):
     - ``reward_slip = -slip_weight * s``: sliding speed of the feet in contact (m/s, summed
       over feet): distance gained by a sliding stance foot does not pay.
     - ``reward_fall = -fall_penalty`` on the tick the pilot falls (or the physics fails).
-    - ``ExopedObstacles-v1`` adds ``reward_trip = -trip_penalty * (new trips this tick)``.
+    - ``ExopedObstacles-v2`` adds ``reward_trip = -trip_penalty * (new trips this tick)``.
 
     ## Info
     Per tick, besides the ``reward_<name>`` terms (arrays over joints in joint order):
@@ -178,6 +189,7 @@ class ExopedEnv(ExopedFace):
     | max_joint_speed | largest joint speed of the tick (4,) | rad/s |
     | electrical_power | mean electrical power drawn by the four motors | W |
     | slip_speed, slip | sliding of the feet in contact: mean speed, distance this tick | m/s, m |
+    | arm_work | the arms' work on the pelvis this tick (positive: a push; absent: no arms) | J |
     | physics_error | "" or what made the physics fail (the episode ends) | - |
     | trips, new_trips | obstacle task: trips so far, new this tick | - |
 
@@ -216,7 +228,8 @@ class ExopedEnv(ExopedFace):
     | ambient_temperature | 25 | deg C | the motors' ambient |
     | ankle_stiffness, ankle_damping | 800, 10 | N m/rad, N m s/rad | passive ankles |
     | torso_support | True | - | parallel bars hold the torso upright |
-    | arm_support | 0.15 | body weight | limit of the arms' horizontal push (0: none) |
+    | arm_support | 0.15 | body weight | limit of each of the arms' forces (0: no arms) |
+    | arm_damping | 20 | 1/s (N s/m per kg) | the arms' brake above the planned pelvis speed |
     | support_stiffness, support_damping | 3000, 300 | N m/rad, N m s/rad | torso support |
     | friction | 1.0 | - | foot-ground sliding friction |
     | progress_weight | 1.0 | per m/s | reward_progress (without a speed command) |
@@ -236,6 +249,13 @@ class ExopedEnv(ExopedFace):
     | reset_noise_scale | 0.01 | rad, rad/s | uniform noise on the start |
 
     ## Version History
+    - v2 (exoped 0.4): the arms on the bars never add energy to the walk: they brake the
+      pelvis when it moves forward faster than planned, hold it against moving backward
+      (``arm_damping``), and push it along its planned acceleration only with energy they
+      absorbed and only while no drive is derated. In v1 they pushed and pulled
+      with the body mass times the planned acceleration, which, once the legs lagged their
+      setpoints, drove the walker up to two thirds faster than its gait. ``info["arm_work"]``
+      added. v1 is no longer registered; runs trained on it evaluate on v2 with a note.
     - v1 (since exoped 0.3): a patient and a speed command per episode, both observed;
       speed tracking instead of distance as the reward; start noise 0.01; the step-length
       range scaled per patient and the ranges centred on a walking gait. Before, v1 had one
@@ -277,6 +297,7 @@ class ExopedEnv(ExopedFace):
         ankle_damping: float = ANKLE_DAMPING,
         torso_support: bool = True,
         arm_support: float = 0.15,
+        arm_damping: float = ARM_DAMPING,
         support_stiffness: float = SUPPORT_STIFFNESS,
         support_damping: float = SUPPORT_DAMPING,
         friction: float = FRICTION,
@@ -303,7 +324,7 @@ class ExopedEnv(ExopedFace):
 
 
 class ExopedObstaclesEnv(ExopedEnv):
-    """ExopedObstacles-v1: Exoped-v1 with obstacles of random height and spacing to step over.
+    """ExopedObstacles-v2: Exoped-v2 with obstacles of random height and spacing to step over.
 
     Everything of ``ExopedEnv`` applies; in addition:
 
@@ -317,13 +338,13 @@ class ExopedObstaclesEnv(ExopedEnv):
     top of an obstacle is not a trip.
 
     ## Action Space
-    As in ``Exoped-v1`` but with step length Ls in 0.0 - 1.0 m by default: the swing foot
+    As in ``Exoped-v2`` but with step length Ls in 0.0 - 1.0 m by default: the swing foot
     lands ``Ls / 2`` ahead of the stance foot, and crossing an obstacle needs that reach to
     span the stance foot's toe (0.2 m ahead of its ankle), the obstacle (0.1 m) and the
     landing heel (0.07 m behind the ankle), about 0.37 m.
 
     ## Observation Space
-    The 25 values of ``Exoped-v1`` followed by, for each of the next ``n_obstacles_observed``
+    The 25 values of ``Exoped-v2`` followed by, for each of the next ``n_obstacles_observed``
     obstacles not yet passed by the rear foot (a terrain sensor of range 3 m):
 
     | index | observation | unit | scale |
@@ -332,14 +353,14 @@ class ExopedObstaclesEnv(ExopedEnv):
     | 26 + 2i | obstacle height above the floor (0 if none) | m | 0.1 |
 
     ## Rewards
-    Those of ``Exoped-v1`` plus ``reward_trip = -trip_penalty`` per new trip.
+    Those of ``Exoped-v2`` plus ``reward_trip = -trip_penalty`` per new trip.
 
     ## Arguments
-    Those of ``Exoped-v1`` plus:
+    Those of ``Exoped-v2`` plus:
 
     | argument | default | unit | meaning |
     |---|---|---|---|
-    | step_length_range | (0.0, 1.0) | m | action range of Ls, 1.75 m pilot (Exoped-v1: 0.9) |
+    | step_length_range | (0.0, 1.0) | m | action range of Ls, 1.75 m pilot (Exoped-v2: 0.9) |
     | n_obstacles | 6 | - | obstacles in the model (recycled along the course) |
     | obstacle_height_range | (0.02, 0.05) | m | uniform obstacle heights (sills, curbs) |
     | obstacle_spacing_range | (1.2, 2.4) | m | uniform gaps between obstacles' near faces |
@@ -349,6 +370,7 @@ class ExopedObstaclesEnv(ExopedEnv):
     | trip_penalty | 5.0 | - | reward_trip per trip |
 
     ## Version History
+    - v2 (exoped 0.4): as Exoped-v2 (arms that never add energy to the walk).
     - v1 (since exoped 0.3): as Exoped-v1 (patient, command, start noise); obstacles 2-5 cm
       high, 1.2-2.4 m apart (were 3-10 cm, 0.8-1.6 m: under the drive limits no baseline
       crossed them without stalling the drives).
@@ -377,3 +399,80 @@ class ExopedObstaclesEnv(ExopedEnv):
         kwargs.update(own)
         self._set_up(kwargs)
         self.obstacle_depth = self.core.obstacles.depth  # m, for baselines that plan steps
+
+
+class ExopedWalkTestEnv(ExopedEnv):
+    """ExopedWalkTest-v1: walk as far as the drives allow in six minutes, on level ground.
+
+    Everything of ``ExopedEnv`` (``Exoped-v2``) applies, a patient drawn per episode
+    included; in addition:
+
+    ## Task
+    A timed walk test, as the six-minute walk test of gait rehabilitation: the distance
+    walked in ``test_duration`` (360 s) counts, with no speed command. Six minutes is several
+    thermal time constants of the windings (53 s) and more than the housings' (281 s): a gait
+    that loads the drives beyond their continuous rating heats the windings towards the
+    driver's derating (from 100 deg C winding, ``DriveParams.derating_start``), whose lower
+    current limit then slows it. The agent sees the time elapsed and the winding
+    temperatures, and may pace itself.
+
+    ## Observation Space
+    ``Box(-10, 10, (28,), float64)``: the 25 base values of ``Exoped-v2`` (winding
+    temperatures at 21-24), the clock, then the pilot; the speed command's entries are
+    absent (``observation_structure`` holds the layout):
+
+    | index | observation | unit | scale |
+    |---|---|---|---|
+    | 0-24 | as ``Exoped-v2`` | | |
+    | 25 | elapsed_time: time since reset (the share of the test done, 0 to 1) | s | test_duration |
+    | 26 | pilot_height: this episode's patient | m | 1 |
+    | 27 | pilot_mass: this episode's patient | kg | 100 |
+
+    With a speed command passed in (``speed_command_range``), its two entries come before the
+    clock.
+
+    ## Rewards
+    ``Exoped-v2``'s reward without a speed command: ``reward_progress = progress_weight * v``
+    (mean forward pelvis velocity of the tick, m/s; summed over the test it is the distance
+    walked, times ``progress_weight / control_dt``) plus the hardware terms
+    ``reward_smoothness``, ``reward_effort``, ``reward_heat``, ``reward_overload``,
+    ``reward_slip`` and ``reward_fall``, with ``Exoped-v2``'s weights.
+
+    ## Episode End
+    Terminates as ``Exoped-v2`` (a fall, a physics error). Truncated when the test is over:
+    the env itself truncates after ``round(test_duration / control_dt)`` ticks (18,000 ticks,
+    360 s at the defaults), with or without a time limit. The registered time limit
+    (``max_episode_steps``, 18,000 ticks) is the same at the defaults; a longer test needs a
+    longer one (``gym.make("ExopedWalkTest-v1", test_duration=600.0,
+    max_episode_steps=30000)``); a shorter test ends first by itself. The vector env
+    truncates at the shorter of its ``max_episode_steps`` and the test.
+
+    ## Arguments
+    Those of ``Exoped-v2`` (``configs/env/exoped_walk_test.yaml`` lists all one to one), with:
+
+    | argument | default | unit | meaning |
+    |---|---|---|---|
+    | speed_command_range | None | m/s | no speed command (Exoped-v2: (0.1, 0.2)) |
+    | test_duration | 360.0 | s | the test's duration: truncation and the clock's scale |
+
+    ## Version History
+    - v1 (exoped 0.4): initial release, over ``Exoped-v2``'s model and drives.
+    """
+
+    def __init__(
+        self,
+        *,
+        speed_command_range: tuple[float, float] | None = None,
+        test_duration: float = TEST_DURATION,
+        **kwargs: Any,
+    ) -> None:
+        kwargs = {**keyword_defaults(ExopedEnv), **kwargs}
+        kwargs.update(speed_command_range=speed_command_range, test_duration=test_duration)
+        self._set_up(kwargs)
+        self.test_duration = self.core.test_duration  # s
+        self.test_ticks = self.core.test_ticks  # the episode's length in ticks
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        obs, reward, terminated, _, info = super().step(action)
+        truncated = bool(self.core.episode_ticks[0] >= self.test_ticks)  # the test is over
+        return obs, reward, terminated, truncated, info

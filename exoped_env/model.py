@@ -39,13 +39,14 @@ from exoped_env.core.actuators import (
 from exoped_env.core.body import PilotParams
 from exoped_env.core.checks import check_number, check_positive
 from exoped_env.model_body import add_leg, add_torso
-from exoped_env.model_drives import add_arm_support, add_drive
+from exoped_env.model_drives import add_arms, add_drive
 from exoped_env.model_exo import ExoParams, JointLimits
 from exoped_env.model_ground import add_floor, add_obstacles
 from exoped_env.model_index import ModelIndex, standing_qpos
 
 __all__ = [
     "ANKLE_DAMPING",
+    "ARM_DAMPING",
     "ANKLE_STIFFNESS",
     "FRICTION",
     "MODEL_BOUNDS",
@@ -67,6 +68,8 @@ ANKLE_DAMPING = 10.0  # N m s/rad
 SUPPORT_STIFFNESS = 3000.0  # N m/rad
 SUPPORT_DAMPING = 300.0  # N m s/rad
 FRICTION = 1.0  # foot-ground sliding friction coefficient
+#: 1/s: the arms' damping per kg of body mass; braking an excess speed takes about 1/20 s
+ARM_DAMPING = 20.0
 
 
 class Bound(NamedTuple):
@@ -122,6 +125,7 @@ def build_spec(
     ambient_temperature: float = AMBIENT_TEMPERATURE,
     voltage_limited: bool = True,
     arm_support_limit: float = 0.0,
+    arm_damping: float = 0.0,
 ) -> mujoco.MjSpec:
     """The pilot + Exoped model as an MjSpec (to edit, compile or save as XML).
 
@@ -156,9 +160,10 @@ def build_spec(
         ambient_temperature: deg C, the motors' ambient (their thermal node's sink).
         voltage_limited: clamp the driver voltage at the supply (the speed-torque line);
             False leaves only the peak current limit.
-        arm_support_limit: N; > 0 adds the actuator "arm_support", a horizontal force on the
-            pelvis (root_x, ctrl = force) limited to this: the pilot's arms pushing and pulling
-            on the parallel bars or walker. 0: no such actuator.
+        arm_support_limit: N; > 0 adds the pilot's arms on the parallel bars or walker, a
+            brake and a steadying force on the pelvis' horizontal slide, each limited to this
+            (``model_drives.add_arms``). 0: no arms.
+        arm_damping: N s/m, the brake's damping above its reference speed.
     """
     pilot = PilotParams() if pilot is None else pilot
     exo = ExoParams() if exo is None else exo
@@ -179,6 +184,7 @@ def build_spec(
     check_positive("obstacle_max_height", obstacle_max_height, "m")
     check_positive("obstacle_width", obstacle_width, "m")
     check_positive("arm_support_limit", arm_support_limit, "N", allow_zero=True)
+    check_positive("arm_damping", arm_damping, "N s/m", allow_zero=True)
     if not (isinstance(n_obstacles, int) and n_obstacles >= 0):
         raise ValueError(f"n_obstacles must be an int >= 0, got {n_obstacles!r}")
     if not (isinstance(solver_iterations, int) and solver_iterations >= 1):
@@ -209,7 +215,7 @@ def build_spec(
     for joint in JOINT_NAMES:
         add_drive(spec, joint, drive_settings)
     if arm_support_limit > 0.0:
-        add_arm_support(spec, arm_support_limit)
+        add_arms(spec, arm_support_limit, arm_damping)
     _add_sensors(spec)
     add_obstacles(spec, n_obstacles, obstacle_max_height, obstacle_depth, obstacle_width, friction)
     return spec

@@ -134,7 +134,7 @@ def gait_run(experiment: str, gait: GaitGenerator, dt: float = FIGURE_DT) -> Gai
 
 
 class SimulatedRun(NamedTuple):
-    """An experiment's schedule driven through ``Exoped-v1``, logged at every physics step.
+    """An experiment's schedule driven through ``Exoped-v2``, logged at every physics step.
 
     Joint arrays ``(n, 4)`` are right hip, right knee, left hip, left knee; ``planned`` is
     ``(n, 6)`` in the order of ``gait.COORDINATES``; ``pelvis`` ``(n, 2)`` world x, z.
@@ -171,7 +171,7 @@ PAPER_TASK = {"pilot_height": 1.75, "speed_command_range": None, "reset_noise_sc
 
 
 def simulate_experiment(experiment: str, **env_kwargs) -> SimulatedRun:
-    """Drive ``Exoped-v1`` through an experiment's schedule, one action per control tick.
+    """Drive ``Exoped-v2`` through an experiment's schedule, one action per control tick.
 
     The env is ``PAPER_TASK`` updated by ``env_kwargs``; the run ends with the schedule or
     at a fall.
@@ -182,7 +182,7 @@ def simulate_experiment(experiment: str, **env_kwargs) -> SimulatedRun:
     from exoped_env.rollout import Step, TickLog, rollout
 
     schedule, duration = SCHEDULES[experiment]
-    env = gym.make("Exoped-v1", **{**PAPER_TASK, **env_kwargs})
+    env = gym.make("Exoped-v2", **{**PAPER_TASK, **env_kwargs})
     u = env.unwrapped
     params = [params_at(schedule, i * u.dt) for i in range(int(round(duration / u.dt)))]
     actions = iter(

@@ -23,6 +23,15 @@ _GRAVITY = 9.81  # m/s^2, for the arms' push limit (a share of body weight)
 _MASS_RANGE = (40.0, 150.0)  # kg, of any pilot
 
 
+def check_pilot(height: float, mass: float) -> PilotParams:
+    """The pilot of ``height`` (m) and ``mass`` (kg), both checked against what a model takes."""
+    low, high = _MASS_RANGE
+    return PilotParams(
+        height=check_number("pilot_height", height, 1.4, 2.1, "m"),
+        mass=check_number("pilot_mass", mass, low, high, "kg"),
+    )
+
+
 def _pilots(
     pilot_height: float | None,
     pilot_mass: float | None,
@@ -41,8 +50,7 @@ def _pilots(
         height = check_number("pilot_height", pilot_height, 1.4, 2.1, "m")
         if pilot_mass is None:  # the reference pilot's body mass index
             pilot_mass = PilotParams().mass * (height / PilotParams().height) ** 2
-        mass = check_number("pilot_mass", pilot_mass, low, high, "kg")
-        return PilotParams(height=height, mass=mass), None, None
+        return check_pilot(height, pilot_mass), None, None
     heights = check_range("pilot_height_range", height_range, 1.4, 2.1, "m")
     bmis = check_range("pilot_bmi_range", bmi_range, 15.0, 35.0, "kg/m^2")
     (h0, h1), (b0, b1) = heights, bmis
@@ -61,13 +69,14 @@ class Patients:
         n_envs: number of envs N.
         pilot_height, pilot_mass, height_range, bmi_range: the env's pilot arguments.
         spec_kwargs: ``build_spec``'s arguments but the pilot (checked by the caller).
-        arm_support: the arms' push limit, a share of the pilot's weight (0: no arms).
+        arm_support: the arms' force limit, a share of the pilot's weight (0: no arms).
+        arm_damping: the arms' brake damping per kg of body mass (1/s).
         add_sensors: adds a task's sensors to each spec before it compiles (or None).
 
     ``model`` is the base pilot's (whose structure and indices every patient's shares);
     ``height`` (m), ``mass`` (kg), ``step_length_scale``, ``standing_qpos``,
-    ``standing_height`` (m, of the hip joint) and ``body_mass`` (kg, pilot and exoskeleton)
-    are per env.
+    ``standing_height`` (m, of the hip joint), ``body_mass`` (kg, pilot and exoskeleton),
+    ``arm_damping`` (N s/m) and ``arm_limit`` (N) of the arms on that body are per env.
     """
 
     def __init__(
@@ -80,6 +89,7 @@ class Patients:
         bmi_range: tuple[float, float],
         spec_kwargs: dict[str, Any],
         arm_support: float,
+        arm_damping: float,
         add_sensors: Callable[[mujoco.MjSpec], None] | None = None,
     ) -> None:
         self.base, self.height_range, self.bmi_range = _pilots(
@@ -88,8 +98,9 @@ class Patients:
         self._spec_kwargs = {
             **spec_kwargs,
             "arm_support_limit": 1.0 if arm_support > 0.0 else 0.0,  # set per model below
+            "arm_damping": 0.0,
         }
-        self._arm_support = arm_support
+        self._arm_support, self._arm_damping = arm_support, arm_damping
         self._add_sensors = add_sensors
         self.model = self.compile(self.base)
         n, root_z = n_envs, ModelIndex.from_model(self.model).root_qpos[1]
@@ -100,6 +111,8 @@ class Patients:
         #: per env: the pilot's scale of the action map's step-length range
         self.step_length_scale = np.full(n, step_length_scale(self.base.height))
         self.body_mass = np.full(n, float(self.model.body_mass.sum()))
+        self.arm_damping = arm_damping * self.body_mass
+        self.arm_limit = arm_support * _GRAVITY * self.body_mass
 
     @property
     def drawn(self) -> bool:
@@ -112,10 +125,18 @@ class Patients:
         if self._add_sensors is not None:
             self._add_sensors(spec)
         model = spec.compile()
-        arms = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "arm_support")
-        if arms >= 0:  # the arms push with up to this share of the pilot's weight
-            limit = self._arm_support * _GRAVITY * float(model.body_mass.sum())
-            model.actuator_forcerange[arms] = (-limit, limit)
+        brake = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, "arm_brake")
+        if brake >= 0:  # the arms act with up to this share of the pilot's weight
+            body_mass = float(model.body_mass.sum())
+            limit = self._arm_support * _GRAVITY * body_mass
+            hold, steady = (
+                mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_ACTUATOR, name)
+                for name in ("arm_hold", "arm_steady")
+            )
+            model.actuator_forcerange[brake] = (-limit, 0.0)
+            model.actuator_forcerange[hold] = (0.0, limit)
+            model.actuator_forcerange[steady] = (0.0, limit)
+            model.actuator_biasprm[[brake, hold], 2] = -self._arm_damping * body_mass
         return model
 
     def draw(
@@ -131,11 +152,20 @@ class Patients:
             rng = rngs[i]
             height = float(rng.uniform(h0, h1))
             mass = float(rng.uniform(b0, b1)) * height * height
-            model = self.compile(PilotParams(height=height, mass=mass))
-            index = ModelIndex.from_model(model)
-            use(i, model, index)
-            self.height[i], self.mass[i] = height, mass
-            self.step_length_scale[i] = step_length_scale(height)
-            self.standing_qpos[i] = standing_qpos(model)
-            self.standing_height[i] = self.standing_qpos[i, index.root_qpos[1]]
-            self.body_mass[i] = float(model.body_mass.sum())
+            self.put(i, PilotParams(height=height, mass=mass), use)
+
+    def put(
+        self, i: int, pilot: PilotParams, use: Callable[[int, mujoco.MjModel, ModelIndex], None]
+    ) -> None:
+        """Env ``i``'s patient is ``pilot`` from now on; ``use(i, model, index)`` puts its
+        model into the simulation and the planner."""
+        model = self.compile(pilot)
+        index = ModelIndex.from_model(model)
+        use(i, model, index)
+        self.height[i], self.mass[i] = pilot.height, pilot.mass
+        self.step_length_scale[i] = step_length_scale(pilot.height)
+        self.standing_qpos[i] = standing_qpos(model)
+        self.standing_height[i] = self.standing_qpos[i, index.root_qpos[1]]
+        self.body_mass[i] = float(model.body_mass.sum())
+        self.arm_damping[i] = self._arm_damping * self.body_mass[i]
+        self.arm_limit[i] = self._arm_support * _GRAVITY * self.body_mass[i]

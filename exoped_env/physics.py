@@ -44,6 +44,7 @@ PATIENT_FIELDS = (
     "dof_length",
     "actuator_acc0",
     "actuator_forcerange",
+    "actuator_biasprm",  # the arms' damping scales with the body mass
     "cam_poscom0",
     "light_poscom0",
     "bvh_aabb",

@@ -1,6 +1,6 @@
 """Gymnasium vector envs: N Exoped envs in one process, one batched tick per step.
 
-``gym.make_vec("Exoped-v1", num_envs=N)`` returns an ``ExopedVectorEnv`` (the registered
+``gym.make_vec("Exoped-v2", num_envs=N)`` returns an ``ExopedVectorEnv`` (the registered
 ``vector_entry_point``): the planner, the drives, MuJoCo (``mujoco.batch.Batch`` on
 ``nthread`` threads) and the rewards run once per step for all N envs, no Python loop over
 envs inside a tick. Env i of a vector env reset with seed s equals a single env reset with
@@ -19,16 +19,17 @@ from gymnasium.vector.utils import batch_space
 
 from exoped_env.batch_env import OBS_LIMIT, ExopedBatch
 from exoped_env.core.checks import check_integer
-from exoped_env.env import ExopedEnv, ExopedObstaclesEnv
+from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv
 from exoped_env.face import make_core
 
-__all__ = ["ExopedObstaclesVectorEnv", "ExopedVectorEnv"]
+__all__ = ["ExopedObstaclesVectorEnv", "ExopedVectorEnv", "ExopedWalkTestVectorEnv"]
 
 DEFAULT_MAX_EPISODE_STEPS = 1000
+WALK_TEST_MAX_EPISODE_STEPS = 18000  # ticks: ExopedWalkTest-v1's 360 s at 20 ms
 
 
 class ExopedVectorEnv(VectorEnv):
-    """``Exoped-v1`` x N as one ``gymnasium.vector.VectorEnv`` (see ``ExopedEnv`` for the task).
+    """``Exoped-v2`` x N as one ``gymnasium.vector.VectorEnv`` (see ``ExopedEnv`` for the task).
 
     Args:
         num_envs: number of envs N.
@@ -240,6 +241,31 @@ class ExopedVectorEnv(VectorEnv):
 
 
 class ExopedObstaclesVectorEnv(ExopedVectorEnv):
-    """``ExopedObstacles-v1`` x N (see ``ExopedObstaclesEnv`` for the task)."""
+    """``ExopedObstacles-v2`` x N (see ``ExopedObstaclesEnv`` for the task)."""
 
     env_cls = ExopedObstaclesEnv
+
+
+class ExopedWalkTestVectorEnv(ExopedVectorEnv):
+    """``ExopedWalkTest-v1`` x N (see ``ExopedWalkTestEnv`` for the task).
+
+    An episode is truncated at the shorter of ``max_episode_steps`` (the registered 18,000
+    ticks; None: no time limit) and the test (``round(test_duration / control_dt)`` ticks).
+    """
+
+    env_cls = ExopedWalkTestEnv
+
+    def __init__(
+        self,
+        num_envs: int,
+        *,
+        max_episode_steps: int | None = WALK_TEST_MAX_EPISODE_STEPS,
+        **kwargs: Any,
+    ) -> None:
+        super().__init__(num_envs, max_episode_steps=max_episode_steps, **kwargs)
+        limit = self.core.test_ticks
+        if self.max_episode_steps is not None:
+            limit = min(limit, self.max_episode_steps)
+        self.max_episode_steps = limit
+        self.test_duration = self.core.test_duration  # s
+        self.test_ticks = self.core.test_ticks

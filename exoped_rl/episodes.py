@@ -39,6 +39,7 @@ METRICS: dict[str, tuple[str, str]] = {
     "peak_winding": ("deg C", "highest winding temperature"),
     "slip": ("m", "sliding of the feet in contact, both feet"),
     "ik_clamped": ("-", "share of ticks with a planned leg more than 1 mm out of reach"),
+    "arm_work": ("J", "the arms' work per stride begun (positive: they pushed; 0: no arms)"),
 }
 IK_CLAMP_AUDIT = 1e-3  # m: an IK clamp beyond this counts in the audit
 MAX_BATCH = 100  # envs per batch: more episodes run in consecutive batches
@@ -101,7 +102,8 @@ class EpisodeMeter:
             k: np.zeros(n)
             for k in ("return", "length", "jerk_sq", "tracking_sq", "energy", "speed_sq")
         }
-        self.sums.update(slip=np.zeros(n), ik=np.zeros(n))
+        self.sums.update(slip=np.zeros(n), ik=np.zeros(n), arm_work=np.zeros(n))
+        self.strides = np.zeros(n)
         self.torque_sq, self.at_limit = np.zeros((n, 4)), np.zeros((n, 4))
         self.peak = np.full(n, -np.inf)
         self.x0, self.x = np.zeros(n), np.zeros(n)
@@ -124,6 +126,9 @@ class EpisodeMeter:
         s["speed_sq"][m] += np.square(info["walking_speed"] - info["speed_command"])[m]
         s["slip"][m] += info["slip"][m]
         s["ik"][m] += (info["ik_excess"] > IK_CLAMP_AUDIT)[m]
+        if "arm_work" in info:
+            s["arm_work"][m] += info["arm_work"][m]
+        self.strides[m] = info["stride"][m]
         self.torque_sq[m] += info["joint_torque_sq"][m]
         self.at_limit[m] += info["torque_at_limit"][m]
         self.peak[m] = np.maximum(self.peak[m], info["winding_temperature"].max(axis=1)[m])
@@ -175,6 +180,7 @@ class EpisodeMeter:
                 "peak_winding": float(self.peak[i]),
                 "slip": float(s["slip"][i]),
                 "ik_clamped": float(s["ik"][i] / steps),
+                "arm_work": float(s["arm_work"][i] / max(self.strides[i] + 1.0, 1.0)),
             }
             out.append(EpisodeResult(int(seed), metrics, bool(self.terminated[i]), self.errors[i]))
         return out

@@ -181,6 +181,10 @@ def load_model(model_path: Path, observation_shape: tuple[int, ...]) -> Normaliz
 
 PRETRAINED = Path(__file__).resolve().parent.parent / "policies" / "pretrained"
 
+#: Ids no longer registered, each with the id that replaced it: a run trained on one evaluates
+#: on its successor (the same observation and action spaces; the dynamics differ).
+SUCCESSORS = {"Exoped-v1": "Exoped-v2", "ExopedObstacles-v1": "ExopedObstacles-v2"}
+
 
 def pretrained_path(spec: str) -> Path:
     """The model file of ``pretrained:<env id>`` (``policies/pretrained/<env id>/model.zip``)."""
@@ -220,11 +224,14 @@ def resolve_policy(spec: str, env: gym.Env, env_id: str, which: str = "best") ->
             config = _run_config(run_dir)
             trained_on = config.env.id
             residual = config.env.residual
-            if trained_on != env_id:
+            if SUCCESSORS.get(trained_on) == env_id:
+                notes = [*notes, f"trained on {trained_on}, evaluated on its successor {env_id}"]
+            elif trained_on != env_id:
+                successor = SUCCESSORS.get(trained_on, trained_on)
                 raise EvaluationError(
-                    f"{spec} was trained on {trained_on}, not {env_id} (use --env {trained_on})"
+                    f"{spec} was trained on {trained_on}, not {env_id} (use --env {successor})"
                 )
-            env_kwargs = check_env_kwargs(config.env.id, config.env.kwargs)
+            env_kwargs = check_env_kwargs(env_id, config.env.kwargs)
             stats = model_path.with_name(model_path.stem + "_vecnormalize.pkl")
             if config.normalize.obs and not stats.is_file():
                 raise EvaluationError(

@@ -28,8 +28,8 @@ TEST_SEED = 2_000_000  # first test episode's seed
 N_TEST = 100  # test episodes per run and per baseline
 REPS = 2000  # bootstrap resamples
 BASELINES: dict[str, tuple[str, ...]] = {
-    "Exoped-v1": ("gait_library", "scaling", "constant", "experiment1", "experiment2"),
-    "ExopedObstacles-v1": (
+    "Exoped-v2": ("gait_library", "scaling", "constant", "experiment1", "experiment2"),
+    "ExopedObstacles-v2": (
         "obstacle_aware",
         "obstacle_aware:over=scaling",
         "gait_library",
@@ -40,7 +40,7 @@ BASELINES: dict[str, tuple[str, ...]] = {
     ),
 }
 #: the reference baseline of each task's goal
-REFERENCE = {"Exoped-v1": "gait_library", "ExopedObstacles-v1": "obstacle_aware"}
+REFERENCE = {"Exoped-v2": "gait_library", "ExopedObstacles-v2": "obstacle_aware"}
 AUDIT = ("hip_torque_ratio", "knee_torque_ratio", "at_torque_limit", "peak_winding")
 
 

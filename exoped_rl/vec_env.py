@@ -10,20 +10,31 @@ from __future__ import annotations
 from collections.abc import Sequence
 from typing import Any
 
+import gymnasium as gym
 import numpy as np
+from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from exoped_env.vector import ExopedObstaclesVectorEnv, ExopedVectorEnv
+from exoped_env.vector import ExopedVectorEnv
 
-_VECTOR_ENVS = {"Exoped-v1": ExopedVectorEnv, "ExopedObstacles-v1": ExopedObstaclesVectorEnv}
+
+def _vector_env_class(env_id: str) -> type[ExopedVectorEnv]:
+    """The batched vector env registered for ``env_id`` (its ``vector_entry_point``)."""
+    known = sorted(i for i in gym.registry if i.startswith("Exoped"))
+    spec = gym.registry.get(env_id)
+    creator = None if spec is None else spec.vector_entry_point
+    cls = None if creator is None else load_env_creator(creator)
+    if not (isinstance(cls, type) and issubclass(cls, ExopedVectorEnv)):
+        raise ValueError(f"env_id must be one of {known}, got {env_id!r}")
+    return cls
 
 
 class ExopedVecEnv(VecEnv):
     """N envs of ``env_id`` stepped as one batch; kwargs are the single env's.
 
     Args:
-        env_id: ``"Exoped-v1"`` or ``"ExopedObstacles-v1"``.
+        env_id: an Exoped id (``"Exoped-v2"``, ``"ExopedObstacles-v2"``, ...).
         num_envs: N.
         env_kwargs: keyword arguments of the single env, one to one.
         max_episode_steps: time limit (default: the registered 1000 ticks).
@@ -40,13 +51,14 @@ class ExopedVecEnv(VecEnv):
         nthread: int | None = None,
         render_mode: str | None = None,
     ) -> None:
-        if env_id not in _VECTOR_ENVS:
-            raise ValueError(f"env_id must be one of {sorted(_VECTOR_ENVS)}, got {env_id!r}")
+        vector_env = _vector_env_class(env_id)
         kwargs = dict(env_kwargs or {})
         kwargs.pop("render_mode", None)
-        self.venv = _VECTOR_ENVS[env_id](
+        if max_episode_steps is None:
+            max_episode_steps = gym.spec(env_id).max_episode_steps
+        self.venv = vector_env(
             num_envs,
-            max_episode_steps=1000 if max_episode_steps is None else max_episode_steps,
+            max_episode_steps=max_episode_steps,
             nthread=nthread,
             autoreset_mode=AutoresetMode.SAME_STEP,
             render_mode=render_mode,

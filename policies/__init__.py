@@ -8,11 +8,16 @@ Registry: a name -> a factory ``(context: GaitContext, **params) -> BaselinePoli
   gait, ``docs/paper.md``); ``step_length``, ``clearance``, ``step_time`` may be given.
 - ``obstacle_aware``: the gait of another baseline (``over=gait_library`` by default,
   ``scaling`` or ``constant``) with the clearance raised and the landing of each stride
-  moved around the obstacles it sees (``ExopedObstacles-v1`` only).
+  moved around the obstacles it sees (``ExopedObstacles-v2`` only).
 - ``gait_library``: stored constant gaits by band of pilot height and commanded speed,
   switched at stride starts (``policies/data/gait_library.json``, built by grid search).
 - ``scaling``: step length in proportion to the pilot's leg length, step time from the
   commanded speed (dynamic similarity).
+- ``fastest_gait``: the gait library's fastest gait of the pilot's height band, held per
+  stride (``ExopedWalkTest-v1``'s distance walk; no speed command needed).
+- ``thermal_pacing``: ``fastest_gait`` that steps down to the band's slower gaits when the
+  hottest winding passes ``slow_above`` (90 deg C) and back up below ``speed_up_below``
+  (80 deg C), at stride starts.
 
 On the command line a baseline is written ``name`` or ``name:key=value,key=value``, e.g.
 ``constant:step_length=0.5,clearance=0.08,step_time=1.0``.
@@ -29,10 +34,12 @@ from policies.baselines import (
     DEFAULT_CONSTANT_GAIT,
     BaselinePolicy,
     ConstantGait,
+    FastestGait,
     GaitContext,
     GaitLibrary,
     ScalingRule,
     SchedulePolicy,
+    ThermalPacing,
     experiment_policy,
 )
 from policies.obstacle_aware import ObstacleAwareGait
@@ -46,6 +53,8 @@ BASELINES: dict[str, Factory] = {
     "obstacle_aware": ObstacleAwareGait,
     "scaling": ScalingRule,
     "gait_library": GaitLibrary,
+    "fastest_gait": FastestGait,
+    "thermal_pacing": ThermalPacing,
 }
 
 __all__ = [
@@ -53,9 +62,11 @@ __all__ = [
     "DEFAULT_CONSTANT_GAIT",
     "BaselinePolicy",
     "ConstantGait",
+    "FastestGait",
     "GaitContext",
     "ObstacleAwareGait",
     "SchedulePolicy",
+    "ThermalPacing",
     "is_baseline",
     "make_baseline",
     "parse_baseline",

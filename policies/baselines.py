@@ -20,12 +20,13 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from exoped_env.batch_env import BASE_OBSERVATION, N_BASE_OBS, obstacle_observation
 from exoped_env.core.actions import ActionMap, step_length_scale
+from exoped_env.core.actuators import AMBIENT_TEMPERATURE, DriveParams
 from exoped_env.core.checks import check_number, check_positive
 from exoped_env.core.experiments import SCHEDULES, Schedule, params_at
 from exoped_env.core.gait import GaitParams
@@ -52,6 +53,12 @@ REFERENCE_HEIGHT = 1.75  # m
 #: The constant gait a prototype walked with (about 0.18 m/s; ``docs/paper.md``).
 DEFAULT_CONSTANT_GAIT = GaitParams(step_length=0.6, clearance=0.1, step_time=1.2)
 
+_DRIVE = DriveParams()  # the envs' drives
+#: deg C: the winding temperature from which the driver derates its current limit
+DERATING_START = _DRIVE.derating_start
+PACING_SLOW_ABOVE = DERATING_START - 10.0  # deg C: thermal_pacing slows above this winding
+PACING_SPEED_UP_BELOW = DERATING_START - 20.0  # deg C: and speeds up again below this
+
 
 @dataclass(frozen=True)
 class GaitContext:
@@ -71,6 +78,7 @@ class GaitContext:
     heel: float = 0.07
     obstacle_depth: float | None = None
     observation_structure: Any = None  # the env's {name: ObsField}; None: the base layout
+    ambient_temperature: float = AMBIENT_TEMPERATURE  # deg C: the motors' ambient
 
     def __post_init__(self) -> None:
         if not isinstance(self.action_map, ActionMap):
@@ -101,6 +109,7 @@ class GaitContext:
         heel = float(-model.site_pos[index.heel_sites[0], 0]) / scale
         depth = attr("obstacle_depth")
         structure = attr("observation_structure")
+        ambient = getattr(attr("core"), "ambient", AMBIENT_TEMPERATURE)  # deg C
         return cls(
             action_map,
             float(dt),
@@ -108,6 +117,7 @@ class GaitContext:
             heel,
             None if depth is None else float(depth),
             None if structure is None else dict(structure),
+            float(ambient),
         )
 
 
@@ -365,6 +375,30 @@ class ScalingRule(_PilotAndCommand):
 LIBRARY_FILE = Path(__file__).resolve().parent / "data" / "gait_library.json"
 
 
+class GaitTable(NamedTuple):
+    """The gait library: a gait per band of pilot height and of walking speed."""
+
+    height_edges: np.ndarray  # m, (H - 1,): the inner edges of the H height bands
+    speed_bands: np.ndarray  # m/s, (S, 2): each speed band's (low, high)
+    gaits: np.ndarray  # (H, S, 3): Ls, Hs, ts (m, m, s)
+    speeds: np.ndarray  # m/s, (H, S): each gait's measured walking speed
+
+
+def load_gait_library(library: str | Path | None = None) -> GaitTable:
+    """The gait library of ``library`` (a JSON file; None: ``LIBRARY_FILE``)."""
+    path = LIBRARY_FILE if library is None else Path(library)
+    data = json.loads(path.read_text())
+    rows = data["gaits"]
+    return GaitTable(
+        height_edges=np.array([band[1] for band in data["height_bands"][:-1]]),
+        speed_bands=np.array(data["speed_bands"]),
+        gaits=np.array(
+            [[(g["step_length"], g["clearance"], g["step_time"]) for g in r] for r in rows]
+        ),
+        speeds=np.array([[g["speed"] for g in row] for row in rows]),
+    )
+
+
 class GaitLibrary(_PilotAndCommand):
     """Stored constant gaits, one per band of pilot height and commanded speed.
 
@@ -386,16 +420,9 @@ class GaitLibrary(_PilotAndCommand):
         library: str | None = None,
     ) -> None:
         super().__init__(context, nominal_speed, pilot_height)
-        path = LIBRARY_FILE if library is None else Path(library)
-        data = json.loads(path.read_text())
-        self.height_edges = np.array([band[1] for band in data["height_bands"][:-1]])
-        self.speed_bands = np.array(data["speed_bands"])
-        self.gaits = np.array(
-            [
-                [(g["step_length"], g["clearance"], g["step_time"]) for g in row]
-                for row in data["gaits"]
-            ]
-        )  # (height bands, speed bands, 3)
+        table = load_gait_library(library)
+        self.height_edges, self.speed_bands = table.height_edges, table.speed_bands
+        self.gaits = table.gaits  # (height bands, speed bands, 3)
         for row in self.gaits:
             for values in row:
                 check_in_map(GaitParams(*values.tolist()), self.action_map)
@@ -411,3 +438,126 @@ class GaitLibrary(_PilotAndCommand):
         chosen = self.gaits[height_band, speed_band]
         stand = speeds < self.speed_bands[0, 0]
         return np.where(stand[:, None], self._stand, chosen)
+
+
+class FastestGait(StrideHeld):
+    """The gait library's fastest gait of the observed pilot's height band, held per stride.
+
+    For a timed walk without a speed command (``ExopedWalkTest-v1``; it works on any
+    Exoped env, ignoring a command): of the library's gaits of the pilot's height band (the
+    env's fixed pilot, ``pilot_height``, when the observation has none), the one with the
+    highest measured speed, chosen at each stride's start.
+
+    ``levels`` holds each band's distinct gaits, fastest first ``(H, L, 3)`` (a band with
+    fewer than L repeats its slowest), ``level_speeds`` their measured speeds (m/s) and
+    ``n_levels`` how many each band has.
+    """
+
+    name = "fastest_gait"
+
+    def __init__(
+        self,
+        context: GaitContext,
+        pilot_height: float = REFERENCE_HEIGHT,
+        library: str | None = None,
+    ) -> None:
+        super().__init__(context)
+        self.pilot_height = check_number("pilot_height", pilot_height, *PILOT_HEIGHT_LIMITS, "m")
+        table = load_gait_library(library)
+        for row in table.gaits:
+            for values in row:
+                check_in_map(GaitParams(*values.tolist()), self.action_map)
+        self.height_edges = table.height_edges
+        self.levels, self.level_speeds, self.n_levels = _speed_levels(table)
+
+    def height_bands(self, observations: np.ndarray) -> np.ndarray:
+        """The library's height band (index) of each observed pilot, ``(n,)``."""
+        heights = self.observed_heights(observations)
+        if heights is None:
+            heights = np.full(observations.shape[0], self.pilot_height)
+        return np.searchsorted(self.height_edges, heights, side="right")
+
+    def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        return self.levels[self.height_bands(observations[rows]), 0]
+
+
+def _speed_levels(table: GaitTable) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Each height band's distinct gaits by measured speed, fastest first: gaits (H, L, 3),
+    speeds (H, L) in m/s and the count per band (H,); short bands repeat their slowest."""
+    bands = []
+    for gaits, speeds in zip(table.gaits, table.speeds, strict=True):
+        order = np.argsort(-speeds, kind="stable")
+        kept: list[int] = []
+        for j in order.tolist():
+            if not any(np.array_equal(gaits[j], gaits[k]) for k in kept):
+                kept.append(j)
+        bands.append(kept)
+    n_levels = np.array([len(kept) for kept in bands])
+    width = int(n_levels.max())
+    index = np.array([kept + [kept[-1]] * (width - len(kept)) for kept in bands])
+    rows = np.arange(len(bands))[:, None]
+    return table.gaits[rows, index], table.speeds[rows, index], n_levels
+
+
+class ThermalPacing(FastestGait):
+    """The fastest gait while the windings are cool, the library's slower ones as they heat.
+
+    Each env starts an episode at its height band's fastest gait (level 0, ``FastestGait``).
+    At each stride's start the hottest of the four observed windings (K above ambient, plus
+    the env's ambient: deg C) is compared with two thresholds below the driver's derating
+    point (``DERATING_START``, 100 deg C): above ``slow_above`` the gait steps down one level
+    to the band's next slower distinct gait (by measured speed), below ``speed_up_below``
+    it steps up one level; in between (the hysteresis) it keeps its level.
+    """
+
+    name = "thermal_pacing"
+
+    def __init__(
+        self,
+        context: GaitContext,
+        slow_above: float = PACING_SLOW_ABOVE,
+        speed_up_below: float = PACING_SPEED_UP_BELOW,
+        pilot_height: float = REFERENCE_HEIGHT,
+        library: str | None = None,
+    ) -> None:
+        super().__init__(context, pilot_height, library)
+        self.ambient = context.ambient_temperature  # deg C
+        t_max = _DRIVE.motor.max_winding_temperature  # deg C
+        self.slow_above = check_number(
+            "slow_above", slow_above, self.ambient, t_max, "deg C", low_open=True
+        )
+        self.speed_up_below = check_number(
+            "speed_up_below",
+            speed_up_below,
+            self.ambient,
+            self.slow_above,
+            "deg C",
+            low_open=True,
+            high_open=True,
+        )
+        self._winding = (context.observation_structure or BASE_OBSERVATION)["winding_temperature"]
+        self._level = np.zeros(0, dtype=np.int64)
+
+    def hottest_winding(self, observations: np.ndarray) -> np.ndarray:
+        """The hottest of the four windings of each observation, ``(n,)`` deg C."""
+        f = self._winding
+        rise = observations[:, f.index] * np.asarray(f.scale)  # K above ambient
+        return self.ambient + rise.max(axis=1)
+
+    def _resize(self, n: int) -> None:
+        super()._resize(n)
+        self._level = np.zeros(n, dtype=np.int64)
+
+    def _values(self, observations: np.ndarray, starts: np.ndarray) -> np.ndarray:
+        self._level[starts] = 0  # a new episode: cold windings, the fastest gait
+        return super()._values(observations, starts)
+
+    def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        bands = self.height_bands(observations[rows])
+        hottest = self.hottest_winding(observations[rows])
+        level = self._level[rows]
+        level = np.where(hottest > self.slow_above, level + 1, level)
+        level = np.where(hottest < self.speed_up_below, level - 1, level)
+        level = np.clip(level, 0, self.n_levels[bands] - 1)
+        self._level[rows] = level
+        return self.levels[bands, level]

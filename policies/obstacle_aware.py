@@ -90,7 +90,7 @@ class ObstacleAwareGait(StrideHeld):
     ) -> None:
         super().__init__(context)
         if context.obstacle_depth is None:
-            raise ValueError("obstacle_aware needs an obstacle env (ExopedObstacles-v1)")
+            raise ValueError("obstacle_aware needs an obstacle env (ExopedObstacles-v2)")
         inner = {"gait_library": GaitLibrary, "scaling": ScalingRule, "constant": None}
         if over not in inner:
             raise ValueError(f"over must be one of {sorted(inner)}, got {over!r}")
@@ -118,7 +118,7 @@ class ObstacleAwareGait(StrideHeld):
     def _values(self, observations: np.ndarray, starts: np.ndarray) -> np.ndarray:
         if observations.shape[1] < OBS_OBSTACLES + 2:
             raise ValueError(
-                "obstacle_aware needs ExopedObstacles-v1 observations (obstacle readings at "
+                "obstacle_aware needs ExopedObstacles-v2 observations (obstacle readings at "
                 f"index {OBS_OBSTACLES} on), got {observations.shape[1]} values"
             )
         return super()._values(observations, starts)

@@ -1,10 +1,10 @@
 """Grid search over constant gaits: the best fixed (Ls, Hs, ts) per env, written as JSON.
 
-    python scripts/grid_search.py --env Exoped-v1 --episodes 1 --workers 2 --out results/grid
-    python scripts/grid_search.py --env ExopedObstacles-v1 --episodes 3 --workers 2 \\
+    python scripts/grid_search.py --env Exoped-v2 --episodes 1 --workers 2 --out results/grid
+    python scripts/grid_search.py --env ExopedObstacles-v2 --episodes 3 --workers 2 \\
         --out results/grid
 
-(Exoped-v1 starts without noise, so one episode per gait tells all; obstacle courses are
+(Exoped-v2 starts without noise, so one episode per gait tells all; obstacle courses are
 random.) The default grid covers the action ranges, finer where the best gaits are:
 Ls 0.2-0.8 m in 7 steps, Hs 0.04-0.16 m, ts 0.5-4 s; 420 gaits.
 
@@ -31,7 +31,7 @@ def main(argv: list[str] | None = None) -> int:
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="\n\n".join(__doc__.split("\n\n")[1:]),
     )
-    parser.add_argument("--env", nargs="+", default=["Exoped-v1"], help="env ids")
+    parser.add_argument("--env", nargs="+", default=["Exoped-v2"], help="env ids")
     parser.add_argument("--step-length", default="0.2:0.8:7", help="Ls values (m)")
     parser.add_argument("--clearance", default="0.04,0.06,0.08,0.1,0.12,0.16", help="Hs values (m)")
     parser.add_argument(

@@ -1,4 +1,4 @@
-"""Reward terms summed over a 20 s episode of Exoped-v1 for a few gaits (README's scale table).
+"""Reward terms summed over a 20 s episode of Exoped-v2 for a few gaits (README's scale table).
 
 python scripts/reward_scales.py
 """

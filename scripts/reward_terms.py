@@ -1,6 +1,6 @@
 """Mean over episodes of each reward term's episode sum, for policies on seeded episodes.
 
-    python scripts/reward_terms.py --env Exoped-v1 --seed 5000000 --episodes 32 \
+    python scripts/reward_terms.py --env Exoped-v2 --seed 5000000 --episodes 32 \
         gait_library zero pretrained:Exoped-v1 runs/<run>/checkpoints/step_000000300000/model.zip
 
 Shows where returns differ (tracking against overload, heat, effort...). Each episode i is
@@ -89,7 +89,7 @@ def reward_terms(
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("policies", nargs="+")
-    parser.add_argument("--env", default="Exoped-v1")
+    parser.add_argument("--env", default="Exoped-v2")
     parser.add_argument("--seed", type=int, default=5_000_000)
     parser.add_argument("--episodes", type=int, default=32)
     parser.add_argument("--noise", type=float, default=0.0, help="action noise std")

@@ -14,9 +14,9 @@ from gymnasium.vector import AutoresetMode
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.vector import ExopedVectorEnv
 
-IDS = ("Exoped-v1", "ExopedObstacles-v1")
+IDS = ("Exoped-v2", "ExopedObstacles-v2")
 # falls come early with a high fall line, truncations with short episodes: both autoreset
-KWARGS = {"fall_height": 0.97, "reset_noise_scale": 0.02}
+KWARGS = {"fall_height": 0.985, "reset_noise_scale": 0.02}
 EPISODE = 80
 
 
@@ -102,16 +102,16 @@ def test_same_step_autoreset_reports_the_final_observation():
 
 
 def test_make_vec_passes_env_kwargs_and_the_registered_time_limit():
-    venv = gym.make_vec("ExopedObstacles-v1", num_envs=3, n_obstacles=4, nthread=1)
+    venv = gym.make_vec("ExopedObstacles-v2", num_envs=3, n_obstacles=4, nthread=1)
     u = venv.unwrapped
     assert u.num_envs == 3 and u.max_episode_steps == 1000
     assert u.core.obstacles.n_obstacles == 4 and u.core.physics.nthread == 1
     # 25 base + 4 obstacle + 2 command + 2 pilot entries
     assert venv.observation_space.shape == (3, 33) and venv.action_space.shape == (3, 3)
     with pytest.raises(TypeError, match="not_an_argument"):
-        gym.make_vec("Exoped-v1", num_envs=2, not_an_argument=1)
+        gym.make_vec("Exoped-v2", num_envs=2, not_an_argument=1)
     with pytest.raises(ValueError, match="pilot_height"):
-        gym.make_vec("Exoped-v1", num_envs=2, pilot_height=9.0)
+        gym.make_vec("Exoped-v2", num_envs=2, pilot_height=9.0)
 
 
 def test_a_nan_action_names_its_row_and_steps_nothing():
@@ -182,7 +182,7 @@ def test_sb3_ppo_learns_through_the_batched_vec_env_saves_loads_and_predicts(tmp
 
     from exoped_rl.vec_env import ExopedVecEnv
 
-    venv = VecNormalize(VecMonitor(ExopedVecEnv("Exoped-v1", 8, max_episode_steps=50)))
+    venv = VecNormalize(VecMonitor(ExopedVecEnv("Exoped-v2", 8, max_episode_steps=50)))
     venv.seed(0)
     model = PPO("MlpPolicy", venv, n_steps=64, batch_size=128, n_epochs=2, seed=0, device="cpu")
     model.learn(2048)
@@ -211,7 +211,7 @@ def test_patients_of_different_size_run_side_by_side_as_single_envs():
     heights = venv.core.pilot_height.copy()
     assert len(set(np.round(heights, 6))) == 4  # four different pilots
     for i in range(4):
-        env = gym.make("Exoped-v1", **PATIENTS)
+        env = gym.make("Exoped-v2", **PATIENTS)
         single = [env.reset(seed=20 + i)[0]]
         single += [env.step(a)[0] for a in actions[:, i]]
         assert env.unwrapped.core.pilot_height[0] == heights[i]
@@ -307,7 +307,7 @@ def test_commands_and_patients_run_side_by_side_as_single_envs():
     commands = np.array(commands)
     assert all(len(set(commands[:, i])) >= 2 for i in range(3))  # resampled in the episode
     for i in range(3):
-        env = gym.make("Exoped-v1", **PATIENTS, **COMMAND)
+        env = gym.make("Exoped-v2", **PATIENTS, **COMMAND)
         single = [env.reset(seed=40 + i)[0]]
         single += [env.step(a)[0] for a in actions[:, i]]
         np.testing.assert_array_equal(np.array(trace)[:, i], single, err_msg=f"env {i}")
@@ -316,7 +316,7 @@ def test_commands_and_patients_run_side_by_side_as_single_envs():
 def test_the_command_is_in_the_observation_and_the_tracking_reward_peaks_there():
     from exoped_env.core.rewards import tracking
 
-    env = gym.make("Exoped-v1", **COMMAND)
+    env = gym.make("Exoped-v2", **COMMAND)
     obs, _ = env.reset(seed=2)
     s = env.unwrapped.observation_structure
     assert s["speed_command"].index == slice(25, 26) and obs.shape == (29,)

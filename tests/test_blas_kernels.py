@@ -40,7 +40,7 @@ for _ in range(60):
                               rng.uniform(0.7, 3.0, 4))
     digest.update(sample.position.tobytes())
     digest.update(sample.joints.tobytes())
-envs = gym.make_vec("Exoped-v1", num_envs=3)
+envs = gym.make_vec("Exoped-v2", num_envs=3)
 observation, _ = envs.reset(seed=7)
 digest.update(observation.tobytes())
 for _ in range(40):

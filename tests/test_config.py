@@ -37,7 +37,7 @@ def _error(data: dict) -> str:
 def test_shipped_training_configs_validate(path):
     config = load_config(path)  # builds the env once, too
     assert config.algo in ("ppo", "sac", "td3")
-    assert config.env.id in ("Exoped-v1", "ExopedObstacles-v1")
+    assert config.env.id in ("Exoped-v2", "ExopedObstacles-v2")
 
 
 def test_the_requested_configs_exist():
@@ -66,7 +66,7 @@ def test_main_job_config_validates():
 def test_minimal_config_gets_defaults():
     config = config_from_dict(MINIMAL)
     assert config.seed == 0
-    assert config.env.id == "Exoped-v1"
+    assert config.env.id == "Exoped-v2"
     assert isinstance(config.hyperparams, cfg.hyperparams_model("ppo"))
     assert config.hyperparams.gamma == 0.99
 
@@ -109,7 +109,7 @@ def test_hyperparams_are_checked_against_the_chosen_algorithm():
         ({"total_timesteps": 1.5}, "total_timesteps must be an integer, got 1.5"),
         ({"seed": -1}, "seed must be in [0, 2.14748e+09], got -1"),
         ({"train": {"device": "tpu"}}, "train.device must be one of"),
-        ({"env": "Exoped-v1"}, "env must be a mapping"),
+        ({"env": "Exoped-v2"}, "env must be a mapping"),
     ],
 )
 def test_wrong_types_and_ranges_name_the_key(data, expected):
@@ -346,10 +346,10 @@ def test_bad_overrides(tmp_path, override, expected):
 
 
 def test_env_kwargs_names_come_from_the_constructor_signature():
-    names = set(cfg.env_parameters("ExopedObstacles-v1"))
+    names = set(cfg.env_parameters("ExopedObstacles-v2"))
     assert {"n_obstacles", "trip_penalty"} <= names  # the subclass's own
     assert {"fall_penalty", "kp", "render_mode"} <= names  # the base's, through **kwargs
-    assert "n_obstacles" not in cfg.env_parameters("Exoped-v1")
+    assert "n_obstacles" not in cfg.env_parameters("Exoped-v2")
 
 
 def test_unknown_env_kwarg_is_named_before_training(tmp_path):
@@ -357,10 +357,10 @@ def test_unknown_env_kwarg_is_named_before_training(tmp_path):
     with pytest.raises(ConfigError) as info:
         load_config(path)
     message = str(info.value)
-    assert message.startswith("env.kwargs.fall_penalt: Exoped-v1 has no argument")
+    assert message.startswith("env.kwargs.fall_penalt: Exoped-v2 has no argument")
     assert "did you mean 'fall_penalty'" in message
     path = _write(tmp_path, {**MINIMAL, "env": {"kwargs": {"n_obstacles": 3}}})
-    with pytest.raises(ConfigError, match="env.kwargs.n_obstacles: Exoped-v1 has no argument"):
+    with pytest.raises(ConfigError, match="env.kwargs.n_obstacles: Exoped-v2 has no argument"):
         load_config(path)
 
 
@@ -394,7 +394,7 @@ def test_env_kwargs_file_errors_name_the_file(tmp_path):
         load_config(path)
     _write(tmp_path, {"kpp": 1.0}, "bad.yaml")
     path = _write(tmp_path, {**MINIMAL, "env": {"kwargs_file": "bad.yaml"}})
-    with pytest.raises(ConfigError, match="bad.yaml: kpp: Exoped-v1 has no argument 'kpp'"):
+    with pytest.raises(ConfigError, match="bad.yaml: kpp: Exoped-v2 has no argument 'kpp'"):
         load_config(path)
 
 
@@ -407,7 +407,7 @@ def test_resolved_config_spells_out_every_env_kwarg_and_reloads_identically(tmp_
     config = load_config(CONFIGS / "ppo_obstacles.yaml")
     data = cfg.resolved(config)
     kwargs = data["env"]["kwargs"]
-    assert set(kwargs) == set(cfg.env_parameters("ExopedObstacles-v1")) - {"render_mode"}
+    assert set(kwargs) == set(cfg.env_parameters("ExopedObstacles-v2")) - {"render_mode"}
     assert data["env"]["kwargs_file"] is None
     path = _write(tmp_path, cfg.dump_yaml(data))
     again = load_config(path)

@@ -22,6 +22,7 @@ from exoped_rl.config import (
     with_env_kwargs,
 )
 from exoped_rl.job import load_job
+from exoped_rl.loading import SUCCESSORS
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"
@@ -113,9 +114,9 @@ _TRAIN = {"eval_seed": 1000000, "progress_bar": True, "device": "cpu", "torch_th
 _TRAIN |= {"log_interval": 1, "verbose": 1}
 _TRAIN_STUDY = {"checkpoint_freq": 200000, "keep_checkpoints": 3, "eval_freq": 100000}
 _TRAIN_STUDY |= {"eval_episodes": 50, **_TRAIN}
-_LEVEL = {"id": "Exoped-v1", "n_envs": 16, "vec_env": "batched", "max_episode_steps": None}
-_LEVEL |= {"residual": None, "n_kwargs": 44, "differ": {}}
-_OBSTACLES = {**_LEVEL, "id": "ExopedObstacles-v1", "n_kwargs": 51}
+_LEVEL = {"id": "Exoped-v2", "n_envs": 16, "vec_env": "batched", "max_episode_steps": None}
+_LEVEL |= {"residual": None, "n_kwargs": 45, "differ": {}}
+_OBSTACLES = {**_LEVEL, "id": "ExopedObstacles-v2", "n_kwargs": 52}
 _OFF_POLICY_ENV = {**_LEVEL, "n_envs": 1, "vec_env": "dummy"}
 _ON_OBSTACLE_AWARE = ("obstacle_aware", 0.3, 0.05)
 _TRAIN_OBSTACLES_RESIDUAL = {"checkpoint_freq": 50000, "keep_checkpoints": 3}
@@ -274,10 +275,13 @@ def test_the_written_run_config_reloads_to_the_same_run(name, tmp_path):
 @pytest.mark.parametrize("path", sorted(RUN_FOLDERS))
 def test_shipped_run_folder_configs_load_as_trained(path):
     source, seed = RUN_FOLDERS[path]
-    config = with_env_kwargs(config_from_dict(load_yaml(ROOT / path)))
+    config = config_from_dict(load_yaml(ROOT / path))
+    # trained on a retired id: its keywords are checked against the id's successor
+    successor = config.env.model_copy(update={"id": SUCCESSORS[config.env.id]})
+    config = with_env_kwargs(config.model_copy(update={"env": successor}))
     algo, _, total, kwargs, env, normalize, train = EXPECTED[source]
-    # the run folder lists the env's keywords of then: all but render_mode and the one added
-    # since (parameter_updates, whose default is the behaviour they were trained with)
-    env = {**env, "n_kwargs": env["n_kwargs"] - 2}
+    # the run folder lists the env's keywords of then: all but render_mode and those added
+    # since (parameter_updates, arm_damping)
+    env = {**env, "n_kwargs": env["n_kwargs"] - 3}
     train = {**train, "progress_bar": False, "eval_episodes": 10}  # validated on 10 then
     _check(config, (algo, seed, total, kwargs, env, normalize, train))

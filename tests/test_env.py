@@ -1,4 +1,4 @@
-"""Exoped-v1 and ExopedObstacles-v1: API conformance, physics of the paper's gaits, bad input."""
+"""Exoped-v2 and ExopedObstacles-v2: API conformance, physics of the paper's gaits, bad input."""
 
 import os
 import pickle
@@ -18,9 +18,9 @@ import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.core.actions import ActionMap
 from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
 from exoped_env.core.gait import GaitParams
-from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, keyword_defaults
+from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv, keyword_defaults
 
-IDS = ("Exoped-v1", "ExopedObstacles-v1")
+IDS = ("Exoped-v2", "ExopedObstacles-v2")
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "env"
 
 
@@ -77,13 +77,13 @@ def test_same_seed_same_actions_same_trajectory(env_id):
 
 
 def test_spaces_and_gymnasium_attributes():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     u = env.unwrapped
     assert env.action_space.shape == (3,)
     # 25 base entries, the speed command and walking speed, the pilot's height and mass
     assert env.observation_space.shape == (29,)
-    assert gym.make("ExopedObstacles-v1").observation_space.shape == (33,)  # + 4 obstacle
-    assert gym.make("Exoped-v1", speed_command_range=None).observation_space.shape == (27,)
+    assert gym.make("ExopedObstacles-v2").observation_space.shape == (33,)  # + 4 obstacle
+    assert gym.make("Exoped-v2", speed_command_range=None).observation_space.shape == (27,)
     structure = u.observation_structure
     assert structure["winding_temperature"].index == slice(21, 25)
     assert structure["speed_command"].index == slice(25, 26)
@@ -98,10 +98,10 @@ def test_spaces_and_gymnasium_attributes():
 
 
 def test_action_map_and_inverse():
-    u = gym.make("Exoped-v1").unwrapped
+    u = gym.make("Exoped-v2").unwrapped
     np.testing.assert_allclose(u.action_map.to_values([-1, -1, -1]), [0.0, 0.02, 0.7])
     np.testing.assert_allclose(u.action_map.to_values([1, 1, 1]), [0.9, 0.2, 4.0])
-    obstacles = gym.make("ExopedObstacles-v1").unwrapped.action_map
+    obstacles = gym.make("ExopedObstacles-v2").unwrapped.action_map
     np.testing.assert_allclose(obstacles.to_values([-1, -1, -1]), [0.0, 0.02, 0.7])
     np.testing.assert_allclose(obstacles.to_values([1, 1, 1]), [1.0, 0.2, 4.0])
     p = GaitParams(0.6, 0.1, 2.0)
@@ -111,7 +111,7 @@ def test_action_map_and_inverse():
     scale = 1.9 / 1.75
     values = u.action_map.to_values(u.action_map.to_action(p, scale))
     np.testing.assert_allclose(values * [scale, 1.0, 1.0], [0.6, 0.1, 2.0])
-    env = gym.make("Exoped-v1", pilot_height=1.9)
+    env = gym.make("Exoped-v2", pilot_height=1.9)
     env.reset(seed=0)
     assert env.unwrapped.step_length_scale == pytest.approx(scale)
     _, _, _, _, info = env.step(action_for(env, p))
@@ -143,7 +143,7 @@ def test_per_tick_float_maps_equal_the_checked_and_vectorised_ones():
 
 def test_experiment1_walks_as_planned():
     """The paper's experiment 1 through the simulated exoskeleton (issue acceptance)."""
-    env = gym.make("Exoped-v1", **FIXED_TASK)  # the paper's pilot, from a still start
+    env = gym.make("Exoped-v2", **FIXED_TASK)  # the paper's pilot, from a still start
     u = env.unwrapped
     env.reset(seed=0)
     errors, torques = [], []
@@ -162,7 +162,7 @@ def test_experiment1_walks_as_planned():
 
 
 def test_constant_gait_walks_a_whole_episode():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     infos = run_constant(env, GaitParams(0.6, 0.1, 1.2), env.spec.max_episode_steps)
     assert len(infos) == env.spec.max_episode_steps
     assert not any(i["fallen"] for i in infos)
@@ -192,7 +192,7 @@ def test_reward_terms_add_up(env_id, kwargs, speed_term, other):
             env.reset()
     assert {speed_term, "reward_smoothness", "reward_effort", "reward_fall"} <= names
     assert other not in names
-    if env_id == "ExopedObstacles-v1":
+    if env_id == "ExopedObstacles-v2":
         assert "reward_trip" in names
 
 
@@ -203,7 +203,7 @@ def _obstacle_env():
     # One thin obstacle, 4 cm high, 0.92 m ahead: the constant gait below (Ls 0.6 m, ts 1.2 s)
     # swings the left foot over it in its third stride without landing on it.
     return gym.make(
-        "ExopedObstacles-v1",
+        "ExopedObstacles-v2",
         **FIXED_TASK,
         obstacle_height_range=(0.04, 0.04),
         obstacle_depth=0.03,
@@ -237,7 +237,7 @@ def test_obstacle_observation_shows_the_next_obstacle():
 
 
 def test_nan_action_raises_and_out_of_range_action_is_clipped():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     env.reset(seed=0)
     with pytest.raises(ValueError, match="finite"):
         env.step(np.array([np.nan, 0.0, 0.0]))
@@ -253,7 +253,7 @@ def test_nan_action_raises_and_out_of_range_action_is_clipped():
 
 
 def test_joint_references_stay_inside_the_joint_limits():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     env.reset(seed=0)
     u = env.unwrapped
     rng = np.random.default_rng(2)
@@ -266,7 +266,7 @@ def test_joint_references_stay_inside_the_joint_limits():
 
 
 def test_physics_error_ends_the_episode_and_reset_recovers():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     obs0, _ = env.reset(seed=0)
     env.step(np.zeros(3))
     env.unwrapped.data.qvel[:] = np.nan
@@ -279,7 +279,7 @@ def test_physics_error_ends_the_episode_and_reset_recovers():
     assert not terminated and "physics_error" not in info
 
 
-@pytest.mark.parametrize("env_id", ["Exoped-v1", "ExopedObstacles-v1"])
+@pytest.mark.parametrize("env_id", ["Exoped-v2", "ExopedObstacles-v2"])
 def test_a_tick_of_physics_equals_a_python_loop_of_mj_step(env_id):
     """The batch's rollout of a tick is mj_step per substep with the drives' setpoints as ctrl,
     with the sensors read at the start of each step, bit for bit."""
@@ -313,7 +313,7 @@ def test_applied_forces_set_by_a_user_act_through_the_tick():
     """Perturbations through MjData (xfrc_applied, as robustness studies use) are kept."""
     runs = []
     for push in (0.0, 150.0):  # N forward on the torso
-        env = gym.make("Exoped-v1")
+        env = gym.make("Exoped-v2")
         env.reset(seed=0)
         u = env.unwrapped
         u.data.xfrc_applied[u.index.torso_body, 0] = push
@@ -344,18 +344,23 @@ def test_applied_forces_set_by_a_user_act_through_the_tick():
 @pytest.mark.filterwarnings("ignore:.*render_mode=.video.:UserWarning")
 def test_invalid_constructor_arguments_name_the_argument(kwargs, match):
     with pytest.raises(ValueError, match=match):
-        gym.make("Exoped-v1", **kwargs)
+        gym.make("Exoped-v2", **kwargs)
 
 
 def test_unknown_constructor_argument_fails():
     with pytest.raises(TypeError, match="not_an_argument"):
-        gym.make("Exoped-v1", not_an_argument=1)
+        gym.make("Exoped-v2", not_an_argument=1)
     with pytest.raises(ValueError, match="obstacle_height_range"):
-        gym.make("ExopedObstacles-v1", obstacle_height_range=(0.1, 0.5))
+        gym.make("ExopedObstacles-v2", obstacle_height_range=(0.1, 0.5))
 
 
 @pytest.mark.parametrize(
-    "cls, name", [(ExopedEnv, "exoped.yaml"), (ExopedObstaclesEnv, "exoped_obstacles.yaml")]
+    "cls, name",
+    [
+        (ExopedEnv, "exoped.yaml"),
+        (ExopedObstaclesEnv, "exoped_obstacles.yaml"),
+        (ExopedWalkTestEnv, "exoped_walk_test.yaml"),
+    ],
 )
 def test_env_config_mirrors_the_keyword_arguments(cls, name):
     config = yaml.safe_load((CONFIGS / name).read_text())
@@ -366,7 +371,7 @@ def test_env_config_mirrors_the_keyword_arguments(cls, name):
 
 
 def test_env_pickles_without_a_renderer():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     env.reset(seed=0)
     clone = pickle.loads(pickle.dumps(env.unwrapped))
     a = np.array([0.2, 0.1, -0.3])
@@ -376,7 +381,7 @@ def test_env_pickles_without_a_renderer():
 
 def test_rgb_array_render_has_the_requested_size():
     os.environ.setdefault("MUJOCO_GL", "egl")
-    env = gym.make("ExopedObstacles-v1", render_mode="rgb_array", width=320, height=240)
+    env = gym.make("ExopedObstacles-v2", render_mode="rgb_array", width=320, height=240)
     env.reset(seed=0)
     try:
         frame = env.render()
@@ -388,7 +393,7 @@ def test_rgb_array_render_has_the_requested_size():
 
 
 def test_smoothness_penalty_has_no_flat_region():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     u = env.unwrapped
     run_constant(env, GaitParams(0.6, 0.1, 4.0), 50)  # 1 s into a 4 s stride
     _, _, _, _, steady = env.step(action_for(env, GaitParams(0.6, 0.1, 4.0)))

@@ -27,7 +27,7 @@ SHORT = 40  # ticks per episode in these tests
 
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
-    """A tiny trained PPO run on Exoped-v1 (library call, a few seconds)."""
+    """A tiny trained PPO run on Exoped-v2 (library call, a few seconds)."""
     from exoped_rl.training import train
 
     config = load_config(
@@ -50,10 +50,10 @@ def _cli(*args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
 def test_same_policies_and_seeds_give_the_same_table(run_dir, tmp_path):
     specs = [str(run_dir), "experiment1", "constant:step_length=0.5,clearance=0.08,step_time=1"]
     first = evaluate(
-        specs, "Exoped-v1", 2, tmp_path / "a", seed=5, max_episode_steps=SHORT, plots=False
+        specs, "Exoped-v2", 2, tmp_path / "a", seed=5, max_episode_steps=SHORT, plots=False
     )
     second = evaluate(
-        specs, "Exoped-v1", 2, tmp_path / "b", seed=5, max_episode_steps=SHORT, plots=False
+        specs, "Exoped-v2", 2, tmp_path / "b", seed=5, max_episode_steps=SHORT, plots=False
     )
     assert first.table == second.table
     assert first.results["policies"] == second.results["policies"]
@@ -65,9 +65,9 @@ def test_same_policies_and_seeds_give_the_same_table(run_dir, tmp_path):
 def test_obstacle_episodes_follow_the_seeds(tmp_path):
     specs = ["obstacle_aware", "constant"]
     kwargs = dict(max_episode_steps=SHORT, plots=False)
-    a = evaluate(specs, "ExopedObstacles-v1", 2, tmp_path / "a", seed=0, **kwargs)
-    b = evaluate(specs, "ExopedObstacles-v1", 2, tmp_path / "b", seed=0, **kwargs)
-    c = evaluate(specs, "ExopedObstacles-v1", 2, tmp_path / "c", seed=1, **kwargs)
+    a = evaluate(specs, "ExopedObstacles-v2", 2, tmp_path / "a", seed=0, **kwargs)
+    b = evaluate(specs, "ExopedObstacles-v2", 2, tmp_path / "b", seed=0, **kwargs)
+    c = evaluate(specs, "ExopedObstacles-v2", 2, tmp_path / "c", seed=1, **kwargs)
     assert a.results["policies"] == b.results["policies"]
     # Seeds 1 and 2 vs 0 and 1: episode 1 of run a is episode 0 of run c.
     assert a.results["policies"][0]["episodes"][1] == c.results["policies"][0]["episodes"][0]
@@ -75,7 +75,7 @@ def test_obstacle_episodes_follow_the_seeds(tmp_path):
 
 
 def test_episode_metrics_by_hand():
-    env = gym.make("Exoped-v1", max_episode_steps=SHORT)
+    env = gym.make("Exoped-v2", max_episode_steps=SHORT)
     policy = make_baseline("constant", env)
     result, trace, frames = run_episode(env, policy, seed=0, record=True)
     assert frames == []
@@ -87,7 +87,7 @@ def test_episode_metrics_by_hand():
 
     drive = base.drive
     kt, ratio = drive.motor.torque_constant, drive.gear_ratio
-    torque_sq, peak = np.zeros(4), 0.0
+    torque_sq, peak, arm_work = np.zeros(4), 0.0, 0.0
     for k in range(SHORT):
         action, _ = policy.predict(obs, episode_start=np.array([k == 0]))
         obs, reward, terminated, truncated, info = env.step(action)
@@ -100,6 +100,7 @@ def test_episode_metrics_by_hand():
         energy += np.maximum(power, 0.0).sum(axis=1).mean() * base.dt
         torque_sq += np.mean(tick.torque**2, axis=0)
         peak = max(peak, float(np.max(info["winding_temperature"])))
+        arm_work += info["arm_work"]
     m = result.metrics
     assert set(m) == set(METRICS)
     assert m["return"] == pytest.approx(total)
@@ -110,6 +111,7 @@ def test_episode_metrics_by_hand():
     hips = np.sqrt(torque_sq[[0, 2]] / SHORT).max() / drive.continuous_torque
     assert m["hip_torque_ratio"] == pytest.approx(hips) and hips > 0.1
     assert m["peak_winding"] == pytest.approx(peak) and peak > 25.0
+    assert m["arm_work"] == pytest.approx(arm_work / (info["stride"] + 1)) and arm_work < 0.0
     assert not result.terminated
     n_sub = SHORT * base.n_substeps
     assert trace.time.shape == (n_sub,) and trace.planned_position.shape == (n_sub, 6)
@@ -137,7 +139,7 @@ def test_table_formatting():
 def test_evaluation_writes_tables_plots_and_report(run_dir, tmp_path):
     out = tmp_path / "eval"
     result = evaluate(
-        [str(run_dir), "experiment1", "experiment2"], "Exoped-v1", 2, out, max_episode_steps=SHORT
+        [str(run_dir), "experiment1", "experiment2"], "Exoped-v2", 2, out, max_episode_steps=SHORT
     )
     data = json.loads((out / "results.json").read_text())
     assert data == json.loads(json.dumps(result.results))
@@ -164,7 +166,7 @@ def test_evaluation_writes_tables_plots_and_report(run_dir, tmp_path):
 def test_which_final_and_interrupted_runs(run_dir, tmp_path):
     result = evaluate(
         [str(run_dir)],
-        "Exoped-v1",
+        "Exoped-v2",
         1,
         tmp_path / "f",
         which="final",
@@ -177,7 +179,7 @@ def test_which_final_and_interrupted_runs(run_dir, tmp_path):
     for name in ("best_model.zip", "final_model.zip"):
         (partial / name).unlink()
     result = evaluate(
-        [str(partial)], "Exoped-v1", 1, tmp_path / "p", max_episode_steps=10, plots=False
+        [str(partial)], "Exoped-v2", 1, tmp_path / "p", max_episode_steps=10, plots=False
     )
     source = result.results["policies"][0]["source"]
     assert "checkpoints/step_" in source and source.endswith("model.zip")
@@ -188,7 +190,7 @@ def test_a_model_file_inside_a_run_finds_its_statistics_and_config(run_dir, tmp_
     model = run_dir / "final_model.zip"
     assert detect_algorithm(model) == "ppo"
     result = evaluate(
-        [str(model)], "Exoped-v1", 1, tmp_path / "m", max_episode_steps=10, plots=False
+        [str(model)], "Exoped-v2", 1, tmp_path / "m", max_episode_steps=10, plots=False
     )
     assert result.results["policies"][0]["label"].endswith("(final)")
 
@@ -201,7 +203,7 @@ def test_video_of_episode_zero(tmp_path):
         "evaluate.py",
         "constant",
         "--env",
-        "Exoped-v1",
+        "Exoped-v2",
         "--episodes",
         "1",
         "--max-episode-steps",
@@ -221,14 +223,14 @@ def test_video_of_episode_zero(tmp_path):
 
 def test_missing_model_file(tmp_path):
     with pytest.raises(EvaluationError, match="model file .*nope.zip not found"):
-        evaluate([str(tmp_path / "nope.zip")], "Exoped-v1", 1, tmp_path / "o")
+        evaluate([str(tmp_path / "nope.zip")], "Exoped-v2", 1, tmp_path / "o")
 
 
 def test_corrupt_model_file(tmp_path):
     bad = tmp_path / "bad.zip"
     bad.write_bytes(b"this is not a zip archive")
     with pytest.raises(EvaluationError, match="bad.zip is not a Stable-Baselines3 model file"):
-        evaluate([str(bad)], "Exoped-v1", 1, tmp_path / "o")
+        evaluate([str(bad)], "Exoped-v2", 1, tmp_path / "o")
 
 
 def test_truncated_model_file(run_dir, tmp_path):
@@ -236,32 +238,32 @@ def test_truncated_model_file(run_dir, tmp_path):
     data = (run_dir / "final_model.zip").read_bytes()
     bad.write_bytes(data[: len(data) // 2])
     with pytest.raises(EvaluationError, match="truncated.zip"):
-        evaluate([str(bad)], "Exoped-v1", 1, tmp_path / "o")
+        evaluate([str(bad)], "Exoped-v2", 1, tmp_path / "o")
 
 
 def test_run_folder_of_another_env(run_dir, tmp_path):
     with pytest.raises(EvaluationError) as info:
-        evaluate([str(run_dir)], "ExopedObstacles-v1", 1, tmp_path / "o")
+        evaluate([str(run_dir)], "ExopedObstacles-v2", 1, tmp_path / "o")
     message = str(info.value)
-    assert "was trained on Exoped-v1, not ExopedObstacles-v1" in message
+    assert "was trained on Exoped-v2, not ExopedObstacles-v2" in message
 
 
 def test_a_bare_model_with_the_wrong_observations(run_dir, tmp_path):
     bare = tmp_path / "bare.zip"
     shutil.copy(run_dir / "final_model.zip", bare)
-    # Exoped-v1's default observations (29) are not ExopedObstacles-v1's (33)
+    # Exoped-v2's default observations (29) are not ExopedObstacles-v2's (33)
     match = "expects observations of shape \\(29,\\), the env gives \\(33,\\)"
     with pytest.raises(EvaluationError, match=match):
-        evaluate([str(bare)], "ExopedObstacles-v1", 1, tmp_path / "o")
+        evaluate([str(bare)], "ExopedObstacles-v2", 1, tmp_path / "o")
 
 
 def test_unknown_policy_and_bad_baselines(tmp_path):
     with pytest.raises(EvaluationError, match="'walker' is neither a run folder"):
-        evaluate(["walker"], "Exoped-v1", 1, tmp_path / "o")
+        evaluate(["walker"], "Exoped-v2", 1, tmp_path / "o")
     with pytest.raises(EvaluationError, match="obstacle_aware needs an obstacle env"):
-        evaluate(["obstacle_aware"], "Exoped-v1", 1, tmp_path / "o")
+        evaluate(["obstacle_aware"], "Exoped-v2", 1, tmp_path / "o")
     with pytest.raises(EvaluationError, match="is not a run folder \\(no config.yaml\\)"):
-        evaluate([str(tmp_path)], "Exoped-v1", 1, tmp_path / "o")
+        evaluate([str(tmp_path)], "Exoped-v2", 1, tmp_path / "o")
 
 
 def test_missing_vecnormalize_statistics(run_dir, tmp_path):
@@ -269,7 +271,7 @@ def test_missing_vecnormalize_statistics(run_dir, tmp_path):
     shutil.copytree(run_dir, copy)
     (copy / "best_model_vecnormalize.pkl").unlink()
     with pytest.raises(EvaluationError, match="best_model_vecnormalize.pkl is missing"):
-        evaluate([str(copy)], "Exoped-v1", 1, tmp_path / "o")
+        evaluate([str(copy)], "Exoped-v2", 1, tmp_path / "o")
 
 
 @pytest.mark.slow
@@ -279,7 +281,7 @@ def test_cli_exit_codes_and_messages(run_dir, tmp_path):
         str(run_dir),
         "constant",
         "--env",
-        "Exoped-v1",
+        "Exoped-v2",
         "--episodes",
         "1",
         "--max-episode-steps",
@@ -292,11 +294,11 @@ def test_cli_exit_codes_and_messages(run_dir, tmp_path):
     assert "constant" in ok.stdout and (tmp_path / "ok" / "results.json").is_file()
     for args, expected in (
         ([str(tmp_path / "missing.zip")], "not found"),
-        ([str(run_dir), "--env", "ExopedObstacles-v1"], "was trained on Exoped-v1"),
+        ([str(run_dir), "--env", "ExopedObstacles-v2"], "was trained on Exoped-v2"),
         (["constant", "--set-env", "fall_penalt=1"], "has no argument 'fall_penalt'"),
     ):
         if "--env" not in args:
-            args = [*args, "--env", "Exoped-v1"]
+            args = [*args, "--env", "Exoped-v2"]
         bad = _cli("evaluate.py", *args, "--out", str(tmp_path / "bad"))
         assert bad.returncode == 1, bad.stderr
         assert bad.stderr.startswith("error: ") and expected in bad.stderr
@@ -318,21 +320,21 @@ def test_parse_grid_values():
 
 def test_grid_search_picks_the_best_cell_and_matches_evaluation(tmp_path):
     result = grid_search(
-        "Exoped-v1", [0.3, 0.7], [0.08], [1.0], episodes=1, max_episode_steps=SHORT
+        "Exoped-v2", [0.3, 0.7], [0.08], [1.0], episodes=1, max_episode_steps=SHORT
     )
     returns = [c["summary"]["return"]["mean"] for c in result.cells]
     assert result.best is result.cells[int(np.argmax(returns))]
     best = result.best
     assert best["policy"] == policy_spec(best["step_length"], 0.08, 1.0)
     again = evaluate(
-        [best["policy"]], "Exoped-v1", 1, tmp_path / "e", max_episode_steps=SHORT, plots=False
+        [best["policy"]], "Exoped-v2", 1, tmp_path / "e", max_episode_steps=SHORT, plots=False
     )
     assert again.results["policies"][0]["summary"] == best["summary"]
 
 
 def test_grid_search_refuses_cells_outside_the_action_ranges():
     with pytest.raises(ValueError, match="grid cell .*step_time must be in the env's action"):
-        grid_search("Exoped-v1", [0.5], [0.1], [9.0], max_episode_steps=5)
+        grid_search("Exoped-v2", [0.5], [0.1], [9.0], max_episode_steps=5)
 
 
 @pytest.mark.slow
@@ -340,7 +342,7 @@ def test_grid_search_cli_writes_the_best_gait(tmp_path):
     done = _cli(
         "scripts/grid_search.py",
         "--env",
-        "Exoped-v1",
+        "Exoped-v2",
         "--step-length",
         "0.4,0.6",
         "--clearance",
@@ -355,7 +357,7 @@ def test_grid_search_cli_writes_the_best_gait(tmp_path):
         str(tmp_path),
     )
     assert done.returncode == 0, done.stderr
-    data = json.loads((tmp_path / "best_constant_Exoped-v1.json").read_text())
+    data = json.loads((tmp_path / "best_constant_Exoped-v2.json").read_text())
     assert len(data["cells"]) == 2 and data["best"]["policy"] in done.stdout
     assert data["best"] in data["cells"] and data["objective"] == "return"
     assert "git_commit" in data["versions"] or "python" in data["versions"]

@@ -85,7 +85,7 @@ def test_slip_is_zero_for_planted_feet():
 
 
 def test_slip_equals_the_sliding_of_dragged_feet():
-    env = ExopedEnv(friction=0.05)
+    env = ExopedEnv(friction=0.05, arm_support=0.0)  # the arms would hold the pilot
     env.reset(seed=0)
     u = env.unwrapped
     stand = _action(env, GaitParams(0.0, 0.02, 4.0))

@@ -50,7 +50,7 @@ def test_main_yaml_overrides_reach_the_training_config():
     config = load_config(
         MAIN.parent / job.train.config, settings=job.train.overrides, check_env=False
     )
-    assert (config.total_timesteps, config.env.id) == (200000, "Exoped-v1")
+    assert (config.total_timesteps, config.env.id) == (200000, "Exoped-v2")
     t = config.train
     assert (t.checkpoint_freq, t.eval_freq, t.eval_episodes) == (50000, 40000, 10)
 

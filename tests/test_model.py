@@ -137,7 +137,7 @@ def test_drives_are_dcmotors_with_the_rotor_as_armature_and_the_peak_current_lim
     np.testing.assert_array_equal(model.actuator_ctrlnum[a], 2)  # position, velocity setpoints
     n = model.actuator_gear.shape[0]
     names = [mujoco.mj_id2name(model, mujoco.mjtObj.mjOBJ_ACTUATOR, i) for i in range(n)]
-    assert names == [*JOINT_NAMES, "arm_support"] or names == list(JOINT_NAMES)
+    assert names == [*JOINT_NAMES, "arm_brake", "arm_steady"] or names == list(JOINT_NAMES)
 
 
 def test_joint_ranges_are_the_documented_radians(model, index):

@@ -57,12 +57,12 @@ def test_reproduce_command_writes_every_figure(tmp_path):
 @pytest.mark.parametrize(
     ("experiment", "pelvis_x", "rms_deg"),
     [
-        ("experiment1", 0.909, (0.39, 0.25, 0.40, 0.28)),
-        ("experiment2", 1.343, (0.46, 0.36, 0.52, 0.36)),
+        ("experiment1", 0.926, (0.41, 0.25, 0.44, 0.33)),
+        ("experiment2", 1.382, (0.50, 0.34, 0.48, 0.35)),
     ],
 )
 def test_the_experiments_table_in_the_docs_is_reproduced(experiment, pelvis_x, rms_deg):
-    """docs/results_v1_fixed_pilot.md's table of the paper's experiments, to its digits."""
+    """docs/hardware_limits.md's table of the paper's experiments on Exoped-v2, to its digits."""
     run = paper.simulate_experiment(experiment)
     assert not run.fell
     # the table's digits: half a unit in the last; a 1-ulp change of the initial pose moves

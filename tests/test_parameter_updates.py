@@ -23,7 +23,7 @@ def _run(env, actions):
 def test_stride_updates_change_the_parameters_only_when_a_stride_starts():
     rng = np.random.default_rng(0)
     actions = rng.uniform(-1, 1, (TICKS, 3)).astype(np.float32)
-    env = gym.make("Exoped-v1", parameter_updates="stride", pilot_height=1.75)
+    env = gym.make("Exoped-v2", parameter_updates="stride", pilot_height=1.75)
     rows, _ = _run(env, actions)
     # info["stride"] is the stride at the tick's end; the action is taken on the tick after
     # the stride index changed (or on the first tick)
@@ -34,7 +34,7 @@ def test_stride_updates_change_the_parameters_only_when_a_stride_starts():
     assert not (changed & ~first_tick).any()
     assert changed[first_tick].sum() >= 3
     env.close()
-    tick_env = gym.make("Exoped-v1", parameter_updates="tick", pilot_height=1.75)
+    tick_env = gym.make("Exoped-v2", parameter_updates="tick", pilot_height=1.75)
     tick_rows, _ = _run(tick_env, actions)
     assert (tick_rows[1:, 1:] != tick_rows[:-1, 1:]).any(axis=1).mean() > 0.9
     tick_env.close()
@@ -44,7 +44,7 @@ def test_the_gait_library_walks_the_same_in_both_modes():
     """The library switches at stride starts: holding actions per stride changes nothing."""
     out = {}
     for mode in ("tick", "stride"):
-        env = gym.make("Exoped-v1", parameter_updates=mode)
+        env = gym.make("Exoped-v2", parameter_updates=mode)
         policy = make_baseline("gait_library", env.unwrapped)
         obs, _ = env.reset(seed=5)
         trace = []
@@ -61,14 +61,14 @@ def test_a_batch_with_stride_updates_equals_single_envs():
     n = 3
     actions = rng.uniform(-1, 1, (120, n, 3)).astype(np.float32)
     venv = gym.make_vec(
-        "Exoped-v1", num_envs=n, vectorization_mode="vector_entry_point", parameter_updates="stride"
+        "Exoped-v2", num_envs=n, vectorization_mode="vector_entry_point", parameter_updates="stride"
     )
     obs, _ = venv.reset(seed=[20, 21, 22])
     for a in actions:
         obs, *_ = venv.step(a)
     venv.close()
     for i in range(n):
-        env = gym.make("Exoped-v1", parameter_updates="stride")
+        env = gym.make("Exoped-v2", parameter_updates="stride")
         single, _ = env.reset(seed=20 + i)
         for a in actions[:, i]:
             single, *_ = env.step(a)
@@ -78,4 +78,4 @@ def test_a_batch_with_stride_updates_equals_single_envs():
 
 def test_bad_parameter_updates_names_the_choices():
     with pytest.raises(ValueError, match=r"parameter_updates must be one of \('tick', 'stride'\)"):
-        gym.make("Exoped-v1", parameter_updates="never")
+        gym.make("Exoped-v2", parameter_updates="never")

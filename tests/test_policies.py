@@ -25,9 +25,15 @@ from policies import (
     make_baseline,
     parse_baseline,
 )
-from policies.baselines import ANKLE_SCALE, OBS_LEFT_ANKLE_X, OBS_RIGHT_ANKLE_X, OBS_SWING
+from policies.baselines import (
+    ANKLE_SCALE,
+    OBS_LEFT_ANKLE_X,
+    OBS_RIGHT_ANKLE_X,
+    OBS_SWING,
+    load_gait_library,
+)
 
-ENVS = ("Exoped-v1", "ExopedObstacles-v1")
+ENVS = ("Exoped-v2", "ExopedObstacles-v2")
 CONTEXT = GaitContext(ActionMap(), dt=0.02, toe=0.2, heel=0.07, obstacle_depth=0.1)
 FLOAT32_VALUE = 1e-6  # m or s: float32 actions carry ~1e-7 relative round-off
 
@@ -70,6 +76,8 @@ def test_registry_names():
         "obstacle_aware",
         "scaling",
         "gait_library",
+        "fastest_gait",
+        "thermal_pacing",
     }
 
 
@@ -95,7 +103,7 @@ def test_parameters_outside_the_action_ranges_are_refused():
     with pytest.raises(ValueError, match="step_time must be in the env's action range"):
         make_baseline("constant:step_time=5", CONTEXT)
     with pytest.raises(ValueError, match="obstacle_aware needs an obstacle env"):
-        make_baseline("obstacle_aware", _context("Exoped-v1"))
+        make_baseline("obstacle_aware", _context("Exoped-v2"))
 
 
 def test_context_from_env_and_from_vec_env_agree():
@@ -103,16 +111,16 @@ def test_context_from_env_and_from_vec_env_agree():
         venv = make_vec_env(env_id, n_envs=2)
         assert GaitContext.from_env(venv) == _context(env_id)
         venv.close()
-    context = _context("ExopedObstacles-v1")
+    context = _context("ExopedObstacles-v2")
     assert context.dt == pytest.approx(0.02)
     assert context.toe > context.heel > 0
     assert context.obstacle_depth == pytest.approx(0.1)
-    assert _context("Exoped-v1").obstacle_depth is None
+    assert _context("Exoped-v2").obstacle_depth is None
 
 
 def test_ankle_observation_layout_matches_the_env():
     """The baselines read ankle x relative to the hip at indices 17 and 19, scale 0.5 m."""
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     obs, _ = env.reset(seed=0)
     for _ in range(30):
         obs, *_ = env.step(np.array([0.5, 0.0, -0.5], dtype=np.float32))
@@ -128,8 +136,8 @@ def test_ankle_observation_layout_matches_the_env():
 
 @pytest.mark.parametrize("spec", sorted(BASELINES))
 def test_predict_shapes_dtype_and_bounds(spec):
-    context = _context("ExopedObstacles-v1")
-    space = gym.make("ExopedObstacles-v1").observation_space
+    context = _context("ExopedObstacles-v2")
+    space = gym.make("ExopedObstacles-v2").observation_space
     space.seed(0)
     policy = make_baseline(spec, context)
     single, state = policy.predict(space.sample())
@@ -144,7 +152,7 @@ def test_predict_shapes_dtype_and_bounds(spec):
 def test_predict_rejects_non_exoped_observations():
     with pytest.raises(ValueError, match="expects Exoped observations"):
         make_baseline("constant", CONTEXT).predict(np.zeros(5))
-    with pytest.raises(ValueError, match="needs ExopedObstacles-v1 observations"):
+    with pytest.raises(ValueError, match="needs ExopedObstacles-v2 observations"):
         ObstacleAwareGait(CONTEXT).predict(np.zeros(N_BASE_OBS))
 
 
@@ -177,7 +185,7 @@ def test_schedule_counts_time_per_env_and_resets_on_episode_start():
 def test_baselines_under_a_vector_env_with_sb3_evaluate_policy(env_id):
     venv = make_vec_env(env_id, n_envs=2, seed=3, env_kwargs={"max_episode_steps": 40})
     specs = ["experiment1", "experiment2", "constant"] + (
-        ["obstacle_aware"] if env_id == "ExopedObstacles-v1" else []
+        ["obstacle_aware"] if env_id == "ExopedObstacles-v2" else []
     )
     for spec in specs:
         rewards, lengths = evaluate_policy(
@@ -195,7 +203,7 @@ def test_baselines_under_a_vector_env_with_sb3_evaluate_policy(env_id):
 @pytest.mark.parametrize(
     "env_id, spec",
     [(e, s) for e in ENVS for s in ("experiment1", "experiment2", "constant")]
-    + [("ExopedObstacles-v1", "obstacle_aware")],
+    + [("ExopedObstacles-v2", "obstacle_aware")],
 )
 def test_baselines_run_full_episodes_inside_the_action_space(env_id, spec):
     infos, inside = _run(env_id, spec, 0)
@@ -213,7 +221,7 @@ def test_experiment_policy_through_the_env_reproduces_the_planned_schedule(exper
     the paper's walking pattern (``paper.gait_run``, an independent driver of the planner)
     to round-off, stride ends included."""
     duration = {"experiment1": 12.0, "experiment2": 11.2}[experiment]
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     base = env.unwrapped
     policy = make_baseline(experiment, env)
     n = int(round(duration / base.dt))
@@ -248,7 +256,7 @@ def test_experiment_policy_through_the_env_reproduces_the_planned_schedule(exper
 
 
 def _obs(swing: float, right_x: float, left_x: float, obstacles=()) -> np.ndarray:
-    """A synthetic ExopedObstacles-v1 observation: swing leg, ankles, two obstacle slots."""
+    """A synthetic ExopedObstacles-v2 observation: swing leg, ankles, two obstacle slots."""
     obs = np.zeros(N_BASE_OBS + 4)
     obs[OBS_SWING] = swing
     obs[OBS_RIGHT_ANKLE_X], obs[OBS_LEFT_ANKLE_X] = right_x / 0.5, left_x / 0.5
@@ -304,8 +312,8 @@ def test_obstacle_aware_holds_its_parameters_through_a_stride():
 def test_obstacle_aware_beats_the_constant_gait_on_obstacles():
     seeds = (0, 1)
     # the planner over the constant gait: what it adds to that gait is the obstacle planning
-    aware = [_run("ExopedObstacles-v1", "obstacle_aware:over=constant", s)[0] for s in seeds]
-    constant = [_run("ExopedObstacles-v1", "constant", s)[0] for s in seeds]
+    aware = [_run("ExopedObstacles-v2", "obstacle_aware:over=constant", s)[0] for s in seeds]
+    constant = [_run("ExopedObstacles-v2", "constant", s)[0] for s in seeds]
 
     def returns(runs):
         return np.mean(
@@ -328,7 +336,7 @@ def test_obstacle_aware_beats_the_constant_gait_on_obstacles():
 @pytest.mark.parametrize("name", ["scaling", "gait_library"])
 def test_speed_baselines_walk_small_and_tall_pilots_at_slow_and_fast_commands(name, height, speed):
     env = gym.make(
-        "Exoped-v1",
+        "Exoped-v2",
         pilot_height_range=(height, height),
         pilot_bmi_range=(24.0, 24.0),
         speed_command_range=(speed, speed),
@@ -343,15 +351,18 @@ def test_speed_baselines_walk_small_and_tall_pilots_at_slow_and_fast_commands(na
         obs, _, terminated, truncated, info = env.step(action)
         assert not terminated, f"fell at tick {k}"
         speeds.append(info["walking_speed"])
-    # after the first strides; the library's gaits walk its bands' middle speeds
-    assert np.mean(speeds[250:]) == pytest.approx(min(speed, 0.3), rel=0.2)
+    # after the first strides: the command, or the fastest the library walks this pilot
+    # within the drives' rating (its gaits' measured speeds)
+    reach = load_gait_library().speeds[np.searchsorted(load_gait_library().height_edges, height)]
+    expected = min(speed, reach.max()) if name == "gait_library" else speed
+    assert np.mean(speeds[250:]) == pytest.approx(expected, rel=0.2)
 
 
 def test_scaling_rule_stands_on_a_stop_command_and_reads_the_layout_from_the_env():
-    env = gym.make("Exoped-v1", speed_command_range=(0.2, 0.2), stop_probability=1.0)
+    env = gym.make("Exoped-v2", speed_command_range=(0.2, 0.2), stop_probability=1.0)
     policy = make_baseline("scaling", env)
     assert policy._command is not None and policy._pilot_height_field is not None  # both observed
-    silent = make_baseline("scaling", gym.make("Exoped-v1", speed_command_range=None))
+    silent = make_baseline("scaling", gym.make("Exoped-v2", speed_command_range=None))
     assert (
         silent._command is None and silent._pilot_height_field is not None
     )  # no command: not observed
@@ -363,7 +374,7 @@ def test_scaling_rule_stands_on_a_stop_command_and_reads_the_layout_from_the_env
 
 def test_gait_library_switches_at_stride_starts_by_band():
     env = gym.make(
-        "Exoped-v1",
+        "Exoped-v2",
         pilot_height_range=(1.6, 1.9),
         pilot_bmi_range=(20.0, 28.0),
         speed_command_range=(0.1, 0.3),

@@ -35,9 +35,9 @@ def test_bad_scales_are_refused(scale):
 
 def test_a_zero_residual_walks_exactly_like_the_baseline():
     """Through the wrapper with zero corrections, the env sees the baseline's actions."""
-    plain = gym.make("ExopedObstacles-v1")
+    plain = gym.make("ExopedObstacles-v2")
     base = make_baseline("obstacle_aware", plain)
-    wrapped = ResidualAction(gym.make("ExopedObstacles-v1"), "obstacle_aware", 0.3)
+    wrapped = ResidualAction(gym.make("ExopedObstacles-v2"), "obstacle_aware", 0.3)
     obs, _ = plain.reset(seed=4)
     wrapped_obs, _ = wrapped.reset(seed=4)
     start = True
@@ -54,7 +54,7 @@ def test_a_zero_residual_walks_exactly_like_the_baseline():
 
 
 def test_a_residual_moves_the_gait_parameters_by_scale_in_action_units():
-    env = ResidualAction(gym.make("Exoped-v1"), "constant", 0.25)
+    env = ResidualAction(gym.make("Exoped-v2"), "constant", 0.25)
     obs, _ = env.reset(seed=0)
     u = env.unwrapped
     base, _ = env.base.predict(obs)  # the baseline reads this episode's pilot from obs
@@ -68,7 +68,7 @@ def test_a_residual_moves_the_gait_parameters_by_scale_in_action_units():
 
 
 def test_step_before_reset_and_non_finite_residuals_fail():
-    env = ResidualAction(gym.make("Exoped-v1"), "constant", 0.3)
+    env = ResidualAction(gym.make("Exoped-v2"), "constant", 0.3)
     with pytest.raises(gym.error.ResetNeeded):
         env.step(np.zeros(3))
     env.reset(seed=0)
@@ -112,12 +112,12 @@ def test_a_residual_run_is_evaluated_through_its_baseline(tmp_path):
     )
     run = train(config, tmp_path / "runs", command=["test"]).run_dir
     result = evaluate(
-        [str(run)], "Exoped-v1", 1, tmp_path / "eval", max_episode_steps=30, plots=False
+        [str(run)], "Exoped-v2", 1, tmp_path / "eval", max_episode_steps=30, plots=False
     )
     entry = result.results["policies"][0]
     assert "residual on constant:step_length=0.7 (scale 0.2)" in entry["notes"]
     # the same episode by hand: the model's correction on top of the baseline
-    env = gym.make("Exoped-v1", max_episode_steps=30)
+    env = gym.make("Exoped-v2", max_episode_steps=30)
     model = load_model(run / "best_model.zip", env.observation_space.shape)
     policy = ResidualPolicy(model, make_baseline("constant:step_length=0.7", env), 0.2)
     by_hand, _, _ = run_episode(env, policy, 0)

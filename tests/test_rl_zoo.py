@@ -13,8 +13,8 @@ from torch import nn
 ROOT = Path(__file__).resolve().parents[1]
 ZOO_CONFIG = ROOT / "configs" / "zoo" / "ppo.yml"
 PROJECT_CONFIGS = {
-    "Exoped-v1": ROOT / "configs" / "ppo_exoped.yaml",
-    "ExopedObstacles-v1": ROOT / "configs" / "ppo_obstacles.yaml",
+    "Exoped-v2": ROOT / "configs" / "ppo_exoped.yaml",
+    "ExopedObstacles-v2": ROOT / "configs" / "ppo_obstacles.yaml",
 }
 
 
@@ -47,7 +47,7 @@ def test_zoo_train_command_saves_a_model(tmp_path):
     pytest.importorskip("rl_zoo3")
     logs = tmp_path / "logs"
     done = subprocess.run(
-        [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "Exoped-v1"]
+        [sys.executable, "-m", "rl_zoo3.train", "--algo", "ppo", "--env", "Exoped-v2"]
         + ["--gym-packages", "exoped_env", "-conf", str(ZOO_CONFIG)]
         + ["-n", "256", "--eval-freq", "-1", "--seed", "0", "--device", "cpu"]
         + ["--num-threads", "1", "--log-folder", str(logs)]
@@ -59,14 +59,14 @@ def test_zoo_train_command_saves_a_model(tmp_path):
         timeout=240,
     )
     assert done.returncode == 0, done.stdout[-2000:] + done.stderr[-4000:]
-    run = logs / "ppo" / "Exoped-v1_1"
-    assert (run / "Exoped-v1.zip").is_file(), sorted(p.name for p in run.iterdir())
-    assert (run / "Exoped-v1" / "vecnormalize.pkl").is_file()
+    run = logs / "ppo" / "Exoped-v2_1"
+    assert (run / "Exoped-v2.zip").is_file(), sorted(p.name for p in run.iterdir())
+    assert (run / "Exoped-v2" / "vecnormalize.pkl").is_file()
     assert "Using 2 environments" in done.stdout
 
     from stable_baselines3 import PPO
 
-    model = PPO.load(run / "Exoped-v1.zip", device="cpu")
+    model = PPO.load(run / "Exoped-v2.zip", device="cpu")
     assert model.n_envs == 2 and model.n_steps == 128 and model.batch_size == 64
     assert model.use_sde and model.sde_sample_freq == 50 and model.gamma == 0.995
     assert model.policy_kwargs["log_std_init"] == -3.5

@@ -36,7 +36,7 @@ from exoped_env.core.gait import COORDINATES, BatchGaitGenerator, GaitGenerator,
 from exoped_env.model import ModelIndex
 from policies import make_baseline
 
-IDS = ("Exoped-v1", "ExopedObstacles-v1")
+IDS = ("Exoped-v2", "ExopedObstacles-v2")
 NOISE = 0.02  # rad, rad/s: reset noise, so that the seed matters
 FINE = 8  # the C2 reference plans every physics step in FINE steps
 MOVING = 1e-9  # m/s^2: smaller acceleration changes per fine step count as standing still
@@ -115,12 +115,19 @@ def _expand(segments, dtype) -> list[np.ndarray]:
 
 
 class Tick(NamedTuple):
-    """What the C2 check needs of one env tick (None in a schedule marks a reset)."""
+    """What the C2 check needs of one env tick (a ``Legs`` in a schedule marks a reset)."""
 
     params: GaitParams
     planned_position: np.ndarray  # (n, 6) m
     planned_jerk: np.ndarray  # (n, 6) m/s^3
     remaining: float  # s from the tick's start to the stride end then in force (inf: none)
+
+
+class Legs(NamedTuple):
+    """A reset in a schedule: the leg lengths (m) of the episode's patient."""
+
+    thigh: float
+    shank: float
 
 
 def _check_observation(env: gym.Env, obs: np.ndarray) -> None:
@@ -133,7 +140,7 @@ def _no_event(_: str) -> None:
     pass
 
 
-def _drive(env: gym.Env, actions, seed: int, on_event=_no_event) -> list[Tick | None]:
+def _drive(env: gym.Env, actions, seed: int, on_event=_no_event) -> list[Tick | Legs]:
     """Step ``env`` through ``actions`` with every per-tick check; reset on episode ends.
 
     ``on_event`` hears what happened (hypothesis' ``event`` inside a property test).
@@ -142,7 +149,7 @@ def _drive(env: gym.Env, actions, seed: int, on_event=_no_event) -> list[Tick | 
     limits = _model_joint_limits(env)
     obs, _ = env.reset(seed=seed)
     _check_observation(env, obs)
-    schedule: list[Tick | None] = [None]
+    schedule: list[Tick | Legs] = [Legs(u.gait.thigh, u.gait.shank)]
     for a in actions:
         if not np.isfinite(a).all():
             clock = (u.data.time, u.gait.time)
@@ -184,11 +191,11 @@ def _drive(env: gym.Env, actions, seed: int, on_event=_no_event) -> list[Tick | 
             on_event("physics error" if "physics_error" in info else "fell")
             obs, _ = env.reset()
             _check_observation(env, obs)
-            schedule.append(None)
+            schedule.append(Legs(u.gait.thigh, u.gait.shank))  # a new patient
     return schedule
 
 
-def _assert_c2(env: gym.Env, schedule: list[Tick | None], late: float = 0.0) -> None:
+def _assert_c2(env: gym.Env, schedule: list[Tick | Legs], late: float = 0.0) -> None:
     """Replan the env's ticks ``FINE`` times finer; the acceleration jumps must shrink.
 
     The largest jumps are compared over sliding windows of two blocks of at least
@@ -206,17 +213,18 @@ def _assert_c2(env: gym.Env, schedule: list[Tick | None], late: float = 0.0) -> 
     u = env.unwrapped
     gait = u.gait
     dt, n = u.physics_dt, u.n_substeps
-    # the same planner as the env's (a broken one too, for the test that it is caught)
-    reference = GaitGenerator.over(
-        type(u.core.gait)(
-            gait.thigh, gait.shank, 1, peak_mode=gait.peak_mode, min_remaining=gait.min_remaining
-        )
-    )
     # per episode, blocks of [first tick, coarse jumps, fine jumps (m/s^2 per step), late]
     episodes: list[list[list]] = []
     for k, tick in enumerate(schedule):
-        if tick is None:
-            reference.reset()
+        if isinstance(tick, Legs):  # a new episode: the planner of its patient, like the env's
+            planner = type(u.core.gait)(  # (a broken one too, for the test that it is caught)
+                tick.thigh,
+                tick.shank,
+                1,
+                peak_mode=gait.peak_mode,
+                min_remaining=gait.min_remaining,
+            )
+            reference = GaitGenerator.over(planner)
             episodes.append([])
             continue
         fine = reference.plan(dt / FINE, n * FINE, tick.params)
@@ -309,7 +317,7 @@ class _DropsAcceleration(BatchGaitGenerator):
 
 
 def test_c2_check_catches_a_planner_that_drops_its_acceleration():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     u = env.unwrapped
     gait = u.gait
     u.core.gait = _DropsAcceleration(
@@ -321,7 +329,7 @@ def test_c2_check_catches_a_planner_that_drops_its_acceleration():
         _assert_c2(env, schedule)
 
 
-def _drive_for_xfail(env: gym.Env, actions, seed: int) -> list[Tick | None]:
+def _drive_for_xfail(env: gym.Env, actions, seed: int) -> list[Tick | Legs]:
     """``_drive`` for the strict xfails below: only the C2 check may fail them."""
     try:
         return _drive(env, actions, seed)
@@ -330,7 +338,7 @@ def _drive_for_xfail(env: gym.Env, actions, seed: int) -> list[Tick | None]:
 
 
 def test_a_step_length_change_just_before_the_stride_ends_stays_c2():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     to_action = env.unwrapped.action_map.to_action
     step_time = 1.2005  # s: the first stride ends 0.5 ms after the tick starting at 1.2 s
     walk = np.clip(to_action(GaitParams(0.6, 0.1, step_time)), -1, 1)
@@ -342,7 +350,7 @@ def test_a_step_length_change_just_before_the_stride_ends_stays_c2():
 
 
 def test_a_cut_with_the_shortest_accepted_min_remaining_stays_c2():
-    env = gym.make("Exoped-v1", min_remaining=0.05)  # the shortest accepted
+    env = gym.make("Exoped-v2", min_remaining=0.05)  # the shortest accepted
     slow = np.array([0.5, 0.0, 1.0])  # Ls 0.6 m, Hs 0.11 m, ts 4 s
     cut = np.array([0.5, 0.0, -1.0])  # ts 0.5 s, after 1 s of the stride: end it now
     schedule = _drive_for_xfail(env, [slow] * 50 + [cut] * 20, seed=0)
@@ -408,10 +416,11 @@ def _abuse_fall(env):
 
 def _abuse_time_limit(env):
     # walk to the time limit: the constant gait (Ls 0.6 m, Hs 0.1 m, ts 1.2 s, scaled to the
-    # pilot) on level ground; on the obstacle course, where that gait trips and falls, the
-    # planner that sees the obstacles
+    # pilot) on level ground; on the obstacle course, stepping in place (Ls 0), which never
+    # reaches the first box
     obstacles = "obstacle_0_distance" in env.unwrapped.observation_structure
-    policy = make_baseline("obstacle_aware" if obstacles else "constant", env)
+    in_place = "constant:step_length=0.0,clearance=0.1,step_time=1.2"
+    policy = make_baseline(in_place if obstacles else "constant", env)
     obs, _, _, _, _ = env.step(np.zeros(3))
     for k in range(env.spec.max_episode_steps):
         action, _ = policy.predict(obs, episode_start=np.array([k == 0]))
@@ -523,12 +532,12 @@ def _rss() -> int:
 
 @pytest.mark.parametrize("env_id", IDS)
 def test_ten_thousand_resets_neither_leak_nor_drift(env_id):
-    # The fixed task (one pilot, no command, no noise): Exoped-v1 starts identically
+    # The fixed task (one pilot, no command, no noise): Exoped-v2 starts identically
     # unseeded; the obstacle course is random, so that env is reseeded, the same seed every
     # time.
     env = gym.make(env_id, **FIXED_TASK)
     u = env.unwrapped
-    seed = None if env_id == "Exoped-v1" else 7
+    seed = None if env_id == "Exoped-v2" else 7
     first_obs, first_info = env.reset(seed=0 if seed is None else seed)
     first_qpos = u.data.qpos.copy()
     first_mocap = u.data.mocap_pos.copy()

@@ -62,13 +62,17 @@ def test_learning_curve_keeps_only_completed_evaluations(tmp_path):
     np.testing.assert_array_equal(curve[:, 0], [100, 200])
 
 
-@pytest.mark.parametrize("env_id", ["Exoped-v1", "ExopedObstacles-v1"])
-def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(env_id):
+@pytest.mark.parametrize(
+    "name, env_id", [("Exoped-v1", "Exoped-v2"), ("ExopedObstacles-v1", "ExopedObstacles-v2")]
+)
+def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(name, env_id):
+    # trained on the retired v1 ids: evaluated on their successors, and said so
     env = gym.make(env_id)
-    loaded = resolve_policy(f"pretrained:{env_id}", env, env_id)
-    assert loaded.label == f"pretrained:{env_id}" and loaded.kind == "model"
-    provenance = json.loads((exoped_env_pretrained() / env_id / "provenance.json").read_text())
-    assert provenance["env_id"] == env_id and provenance["versions"]
+    loaded = resolve_policy(f"pretrained:{name}", env, env_id)
+    assert loaded.label == f"pretrained:{name}" and loaded.kind == "model"
+    assert f"trained on {name}, evaluated on its successor {env_id}" in loaded.notes
+    provenance = json.loads((exoped_env_pretrained() / name / "provenance.json").read_text())
+    assert provenance["env_id"] == name and provenance["versions"]
     obs, _ = env.reset(seed=2_000_000)
     action, _ = loaded.policy.predict(obs, deterministic=True)
     assert env.action_space.contains(np.asarray(action, dtype=np.float32))

@@ -11,7 +11,7 @@ from exoped_env.env import PILOT_HEIGHT_RANGE, SPEED_COMMAND_RANGE
 from exoped_env.vector import ExopedVectorEnv
 from policies import make_baseline
 
-IDS = ["Exoped-v1", "ExopedObstacles-v1"]
+IDS = ["Exoped-v2", "ExopedObstacles-v2"]
 
 
 def _episode_inputs(env: gym.Env, seed: int) -> dict[str, np.ndarray]:
@@ -50,8 +50,8 @@ def test_seeds_decide_patient_command_and_start_state_in_single_and_batched_envs
 
 
 def test_default_start_noise_stays_within_its_scale():
-    noisy = gym.make("Exoped-v1", pilot_height=1.75)
-    still = gym.make("Exoped-v1", pilot_height=1.75, reset_noise_scale=0.0)
+    noisy = gym.make("Exoped-v2", pilot_height=1.75)
+    still = gym.make("Exoped-v2", pilot_height=1.75, reset_noise_scale=0.0)
     noisy.reset(seed=3)
     still.reset(seed=3)
     index = noisy.unwrapped.index
@@ -89,7 +89,7 @@ def test_the_default_patients_legs_reach_model_planner_and_ik_alike():
 
 
 def test_the_command_is_where_the_docstring_puts_it_and_tracking_peaks_there():
-    env = gym.make("Exoped-v1")
+    env = gym.make("Exoped-v2")
     obs, _ = env.reset(seed=0)
     core = env.unwrapped.core
     assert env.observation_space.shape == (29,)
@@ -113,9 +113,9 @@ OBSTACLE_COURSE_UNSOLVED = "no baseline yet walks the obstacle course for every 
 @pytest.mark.parametrize(
     "env_id",
     [
-        "Exoped-v1",
+        "Exoped-v2",
         pytest.param(
-            "ExopedObstacles-v1",
+            "ExopedObstacles-v2",
             marks=pytest.mark.xfail(reason=OBSTACLE_COURSE_UNSOLVED, strict=True),
         ),
     ],
@@ -124,7 +124,7 @@ OBSTACLE_COURSE_UNSOLVED = "no baseline yet walks the obstacle course for every 
     "name", ["gait_library", "scaling", "obstacle_aware", "experiment1", "experiment2"]
 )
 def test_each_baseline_walks_extreme_patients_at_extreme_commands(env_id, name):
-    if name == "obstacle_aware" and env_id == "Exoped-v1":
+    if name == "obstacle_aware" and env_id == "Exoped-v2":
         pytest.skip("obstacle_aware needs obstacles")
     low, high = PILOT_HEIGHT_RANGE
     for height in (low, high):

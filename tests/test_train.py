@@ -43,7 +43,7 @@ ALGORITHMS = {
         "normalize.reward=false",
     ],
 }
-RUN_NAME = re.compile(r"Exoped-v1_(ppo|sac|td3)_s0_\d{8}-\d{6}(_\d+)?")
+RUN_NAME = re.compile(r"Exoped-v2_(ppo|sac|td3)_s0_\d{8}-\d{6}(_\d+)?")
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:
@@ -110,7 +110,7 @@ def test_train_resume_evaluate_through_the_command_lines(algo, tmp_path):
         str(run),
         "constant",
         "--env",
-        "Exoped-v1",
+        "Exoped-v2",
         "--episodes",
         "1",
         "--max-episode-steps",
@@ -231,7 +231,7 @@ def test_sigterm_saves_a_checkpoint_and_exits_130(tmp_path):
         (["hyperparams.n_step=64"], "hyperparams.n_step: unknown key (did you mean 'n_steps'?)"),
         (["hyperparams.gamma=2"], "hyperparams.gamma must be in (0, 1], got 2.0"),
         (["env.n_envs=two"], "env.n_envs must be an integer, got 'two'"),
-        (["env.kwargs.fall_penalt=1"], "env.kwargs.fall_penalt: Exoped-v1 has no argument"),
+        (["env.kwargs.fall_penalt=1"], "env.kwargs.fall_penalt: Exoped-v2 has no argument"),
         (["env.kwargs.fall_penalty=-1"], "env.kwargs: fall_penalty must be in"),
     ],
 )
@@ -293,7 +293,7 @@ def test_main_job_trains_then_reports(tmp_path):
     report = tmp_path / "main" / "report"
     assert (report / "report.md").is_file() and (report / "plots" / "gait_parameters.png").is_file()
     labels = [p["label"] for p in json.loads((report / "results.json").read_text())["policies"]]
-    assert labels[1] == "experiment1" and labels[0].startswith("Exoped-v1_ppo_s0_")
+    assert labels[1] == "experiment1" and labels[0].startswith("Exoped-v2_ppo_s0_")
     assert (tmp_path / "main" / "runs").is_dir()
     bad = _cli("scripts/main_job.py", "--config", str(job), "--set", "seed=-3")
     assert bad.returncode == 1 and "seed must be in" in bad.stderr

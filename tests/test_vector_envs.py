@@ -19,7 +19,7 @@ from stable_baselines3.common.vec_env import SubprocVecEnv
 
 import exoped_env  # noqa: F401  (registers the ids)
 
-IDS = ("Exoped-v1", "ExopedObstacles-v1")
+IDS = ("Exoped-v2", "ExopedObstacles-v2")
 N_ENVS = 2
 SEED = 42
 STEPS = 50
@@ -114,7 +114,7 @@ class _FailsAtStep(gym.Wrapper):
 
 
 def _failing_env(index: int) -> gym.Env:
-    env = gym.make("exoped_env:Exoped-v1")
+    env = gym.make("exoped_env:Exoped-v2")
     return _FailsAtStep(env, at=3) if index == 1 else env
 
 

@@ -1,4 +1,4 @@
-# Keyword arguments of exoped_env.env.ExopedEnv (Exoped-v1), one to one, with their defaults.
+# Keyword arguments of exoped_env.env.ExopedEnv (Exoped-v2), one to one, with their defaults.
 # Units and meanings: the class docstring (exoped_env/env.py). tests/test_env.py keeps this in sync.
 render_mode: null
 width: 480
@@ -24,6 +24,7 @@ ankle_stiffness: 800.0
 ankle_damping: 10.0
 torso_support: true
 arm_support: 0.15
+arm_damping: 20.0
 support_stiffness: 3000.0
 support_damping: 300.0
 friction: 1.0

@@ -1,5 +1,5 @@
 # RL Baselines3 Zoo hyperparameters for PPO on the Exoped envs (docs/rl_zoo.md):
-#   python -m rl_zoo3.train --algo ppo --env Exoped-v1 --gym-packages exoped_env \
+#   python -m rl_zoo3.train --algo ppo --env Exoped-v2 --gym-packages exoped_env \
 #       -conf configs/zoo/ppo.yml
 # The same values as configs/ppo_exoped.yaml and configs/ppo_obstacles.yaml (see the comments
 # there for why), in the zoo's format: keyed by env id, policy_kwargs as a Python expression
@@ -8,7 +8,7 @@
 # the constructor defaults, which equal configs/env/*.yaml; override with --env-kwargs.
 # The zoo vectorises with DummyVecEnv (or --vec-env subproc): n_envs copies of the env, one
 # tick each, not the project's batched exoped_rl.vec_env.ExopedVecEnv.
-Exoped-v1: &exoped-ppo
+Exoped-v2: &exoped-ppo
   n_envs: 16
   n_timesteps: !!float 1e6
   policy: 'MlpPolicy'
@@ -31,5 +31,5 @@ Exoped-v1: &exoped-ppo
                     net_arch=dict(pi=[128, 128], vf=[128, 128])
                   )"
 
-ExopedObstacles-v1:
+ExopedObstacles-v2:
   <<: *exoped-ppo

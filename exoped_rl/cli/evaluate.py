@@ -1,8 +1,8 @@
 """Evaluate run folders, model files and baselines on the same seeded episodes.
 
-    python evaluate.py POLICY [POLICY ...] --env Exoped-v1 --episodes 10 --out results/eval
-    python evaluate.py runs/Exoped-v1_ppo_s0_20250101-120000 experiment1 experiment2 constant \\
-        --env Exoped-v1 --episodes 5 --out results/compare --video
+    python evaluate.py POLICY [POLICY ...] --env Exoped-v2 --episodes 10 --out results/eval
+    python evaluate.py runs/Exoped-v2_ppo_s0_20250101-120000 experiment1 experiment2 constant \\
+        --env Exoped-v2 --episodes 5 --out results/compare --video
 
 A POLICY is a run folder of train.py (its best model; --which final for the final one), a
 model file (.zip; VecNormalize statistics from <stem>_vecnormalize.pkl beside it), a shipped
@@ -17,6 +17,17 @@ results.json, summary.csv, episodes.csv, table.txt, report.md and plots/ (gait p
 x and y of the joints, per joint reference/measured angle, control signal and current, as
 the paper's Figs. 14-21) into --out; --video adds videos/<policy>.mp4 of episode 0 (set
 MUJOCO_GL=egl on a headless machine).
+
+Clinical walk tests instead of episodes (exoped_rl/walk_tests.py, docs/walk_tests.md):
+--protocol 10mwt (10-metre walk test: speed over 2-12 m of a walk from standing) or 6mwt
+(six-minute walk test: distance, per minute, peak winding, time above 100 C, falls), for
+every patient of --heights x --bmis side by side in one vector env, at a constant speed
+command (--speed-command; default the top of the id's range). Writes <protocol>.csv,
+<protocol>.txt, <protocol>.md (with the clinical reference figures) and plots/ into --out
+and prints the table and the wall-clock. --episodes, --max-episode-steps and --video do not
+apply; --seed seeds patient i with SEED + i.
+
+    python evaluate.py gait_library constant --env Exoped-v2 --protocol 6mwt --out results/6mwt
 
 Env kwargs: --env-kwargs FILE (flat YAML mapping) and --set-env KEY=VALUE; without them the
 runs' own training kwargs (which must agree), else the env's defaults.
@@ -61,7 +72,7 @@ def main(argv: list[str] | None = None) -> int:
         epilog="\n\n".join(__doc__.split("\n\n")[2:]),
     )
     parser.add_argument("policies", nargs="+", metavar="POLICY", help="run, model or baseline")
-    parser.add_argument("--env", required=True, help="env id, e.g. Exoped-v1")
+    parser.add_argument("--env", required=True, help="env id, e.g. Exoped-v2")
     add_episode_arguments(parser, 5, "episodes per policy")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument(
@@ -91,10 +102,13 @@ def main(argv: list[str] | None = None) -> int:
         help="render every K-th tick (default 2: 25 frames/s)",
     )
     parser.add_argument("--no-plots", action="store_true", help="skip the figures")
+    add_protocol_arguments(parser)
     args = parser.parse_args(argv)
     check_episode_arguments(parser, args)
     if args.video_every < 1:
         parser.error(f"--video-every must be >= 1, got {args.video_every}")
+    if args.protocol != "episodes" and args.video:
+        parser.error(f"--video does not apply to --protocol {args.protocol}")
 
     from exoped_rl.config import ConfigError, load_yaml, parse_override
 
@@ -114,6 +128,8 @@ def main(argv: list[str] | None = None) -> int:
 
     from exoped_rl.evaluation import EvaluationError, evaluate
 
+    if args.protocol != "episodes":
+        return _protocol(args, kwargs)
     try:
         result = evaluate(
             args.policies,
@@ -133,6 +149,100 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
     print(result.table)
+    print(f"results in {args.out}")
+    return 0
+
+
+def add_protocol_arguments(parser: argparse.ArgumentParser) -> None:
+    """``--protocol`` and the walk tests' patients and settings."""
+    from exoped_rl import walk_tests as w
+
+    parser.add_argument(
+        "--protocol",
+        choices=("episodes", *w.PROTOCOLS),
+        default="episodes",
+        help="seeded episodes (default) or a clinical walk test",
+    )
+    parser.add_argument(
+        "--heights",
+        type=float,
+        nargs="+",
+        default=list(w.DEFAULT_HEIGHTS),
+        metavar="M",
+        help="walk tests: patient heights (m), within the env's pilot_height_range",
+    )
+    parser.add_argument(
+        "--bmis",
+        type=float,
+        nargs="+",
+        default=list(w.DEFAULT_BMIS),
+        metavar="KG_M2",
+        help="walk tests: body mass indices (kg/m^2), each with every height",
+    )
+    parser.add_argument(
+        "--speed-command",
+        type=float,
+        default=None,
+        metavar="M_S",
+        help="walk tests: the constant command (m/s; default the top of the id's range)",
+    )
+    parser.add_argument(
+        "--duration",
+        type=float,
+        default=w.SIX_MINUTES,
+        metavar="S",
+        help=f"6mwt: test duration (s, default {w.SIX_MINUTES:g})",
+    )
+    parser.add_argument(
+        "--time-cap",
+        type=float,
+        default=w.TEN_METRE_TIME_CAP,
+        metavar="S",
+        help=f"10mwt: give up at this time (s, default {w.TEN_METRE_TIME_CAP:g})",
+    )
+    parser.add_argument(
+        "--marks",
+        type=float,
+        nargs=2,
+        default=list(w.TEN_METRE_MARKS),
+        metavar=("START", "END"),
+        help="10mwt: the timed section (m from the start, default 2 12)",
+    )
+
+
+def _protocol(args: argparse.Namespace, kwargs: dict | None) -> int:
+    """Run ``args.protocol`` for the policies; print the table and the wall-clock."""
+    from exoped_rl.config import ConfigError
+    from exoped_rl.loading import EvaluationError
+    from exoped_rl.walk_tests import evaluate_protocol
+
+    if args.protocol == "6mwt":
+        settings = {"duration": args.duration}
+    else:
+        settings = {"time_cap": args.time_cap, "marks": tuple(args.marks)}
+    try:
+        result = evaluate_protocol(
+            args.protocol,
+            args.policies,
+            args.env,
+            args.out,
+            heights=args.heights,
+            bmis=args.bmis,
+            env_kwargs=kwargs,
+            which=args.which,
+            plots=not args.no_plots,
+            speed_command=args.speed_command,
+            seed=args.seed,
+            deterministic=not args.stochastic,
+            **settings,
+        )
+    except (ConfigError, EvaluationError, ValueError) as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 1
+    print(result.table)
+    n = len(args.heights) * len(args.bmis)
+    for label, seconds in result.wall_clock.items():
+        print(f"wall-clock {label}: {seconds:.1f} s ({n} patients side by side)")
     print(f"results in {args.out}")
     return 0
 

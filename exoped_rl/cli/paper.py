@@ -7,7 +7,7 @@ are ours, see ``exoped_env.paper.FIG13_CHANGES``), Figs. 14-16 (experiment 1: pa
 and y of the joints), Figs. 21-23 (experiment 2, values chosen in
 ``exoped_env.core.experiments``) and the planned joint angles of both experiments. The leg
 lengths come from the pilot model (Winter's anthropometric fractions of the height).
-``--simulate`` also drives both experiments through ``Exoped-v1`` and writes the paper's
+``--simulate`` also drives both experiments through ``Exoped-v2`` and writes the paper's
 per-joint figures (reference and real angle, control signal, motor current: Figs. 17-20 and
 24-27) from the simulation, and prints a table of how well the exoskeleton followed them.
 """
@@ -86,7 +86,7 @@ _TRACKING_FIGS = {"experiment1": (17, 18, 19, 20), "experiment2": (24, 25, 26, 2
 
 
 def simulate(out: Path) -> tuple[list[Path], list[str]]:
-    """Both experiments through Exoped-v1: Figs. 17-20 and 24-27, and a summary table."""
+    """Both experiments through Exoped-v2: Figs. 17-20 and 24-27, and a summary table."""
     written, rows = [], []
     header = (
         "| experiment | fell | pelvis x (m) | planned x (m) | RMS error hip_r/knee_r/hip_l/knee_l"
@@ -121,7 +121,7 @@ def simulate(out: Path) -> tuple[list[Path], list[str]]:
                             run.current[:, j],
                         )
                     },
-                    f"Fig. {fig}: {name.replace('_', ' ')}, {experiment} in Exoped-v1",
+                    f"Fig. {fig}: {name.replace('_', ' ')}, {experiment} in Exoped-v2",
                     out / f"fig{fig}_{experiment}_{name}.png",
                 )
             )
@@ -135,7 +135,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument(
         "--simulate",
         action="store_true",
-        help="also drive both experiments through Exoped-v1 (Figs. 17-20, 24-27, a table)",
+        help="also drive both experiments through Exoped-v2 (Figs. 17-20, 24-27, a table)",
     )
     args = parser.parse_args(argv)
     for path in reproduce(args.out, args.height):

@@ -1,7 +1,7 @@
 """Train PPO, SAC or TD3 on an Exoped env from a YAML config, or resume a run.
 
     python train.py --config configs/ppo_exoped.yaml [--set KEY=VALUE ...] [--out runs]
-    python train.py --resume runs/Exoped-v1_ppo_s0_20250101-120000 [--set total_timesteps=N]
+    python train.py --resume runs/Exoped-v2_ppo_s0_20250101-120000 [--set total_timesteps=N]
 
 ``--set`` overrides one dotted config key (``--set hyperparams.learning_rate=1e-4``,
 ``--set env.kwargs.fall_penalty=20``); values are parsed as YAML, never evaluated.

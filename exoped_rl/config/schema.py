@@ -61,7 +61,7 @@ class ResidualConfig(Section):
 class EnvConfig(Section):
     """The environment: id, constructor kwargs, and how many run in parallel."""
 
-    id: Str = "Exoped-v1"
+    id: Str = "Exoped-v2"
     kwargs_file: Str | None = None  # flat YAML mapping, relative to the config file
     kwargs: dict[Str, Any] = Field(default_factory=dict)
     n_envs: Annotated[Int, interval(1, 1024)] = 16
