@@ -52,6 +52,7 @@ _TABLE = (
     ("peak_winding", "winding max C", "{:.0f}"),
     ("slip", "slip m", "{:.2f}"),
     ("ik_clamped", "IK clamped", "{:.1%}"),
+    ("arm_work", "arms J/stride", "{:.1f}"),
     ("length", "length", "{:.0f}"),
 )
 

@@ -41,7 +41,7 @@ BASELINES: dict[str, tuple[str, ...]] = {
 }
 #: the reference baseline of each task's goal
 REFERENCE = {"Exoped-v2": "gait_library", "ExopedObstacles-v2": "obstacle_aware"}
-AUDIT = ("hip_torque_ratio", "knee_torque_ratio", "at_torque_limit", "peak_winding")
+AUDIT = ("hip_torque_ratio", "knee_torque_ratio", "at_torque_limit", "peak_winding", "arm_work")
 
 
 def find_runs(folder: Path) -> dict[str, list[Path]]:
@@ -148,7 +148,8 @@ def statistics(
             episodes=len(flat),
             trips_per_m=float(sum(r.metrics["trips"] for r in flat) / max(distance, 1e-9)),
             distance=float(np.mean([r.metrics["distance"] for r in flat])),
-            **{k: float(np.mean([r.metrics[k] for r in flat])) for k in AUDIT},
+            # nan where older results did not measure it (arm_work came with v2)
+            **{k: float(np.mean([r.metrics.get(k, np.nan) for r in flat])) for k in AUDIT},
             peak_winding_max=float(max(r.metrics["peak_winding"] for r in flat)),
             runs=[float(np.mean([r.metrics["return"] for r in run])) for run in runs],
         )
@@ -172,9 +173,10 @@ def results_table(env_id: str, stats: Mapping[str, Mapping[str, Any]], learner: 
     """Markdown table of one task's statistics."""
     header = (
         f"| policy | IQM return [95 % CI] | P({learner} > policy) [95 % CI] | speed error m/s | "
-        "falls | trips/m | hip RMS/rated | knee RMS/rated | at limit | winding max C |"
+        "falls | trips/m | hip RMS/rated | knee RMS/rated | at limit | winding max C | "
+        "arms J/stride |"
     )
-    lines = [header, "|" + "---|" * 10]
+    lines = [header, "|" + "---|" * 11]
     for label, s in stats.items():
         p = "-"
         if "p_improvement" in s:
@@ -185,7 +187,8 @@ def results_table(env_id: str, stats: Mapping[str, Mapping[str, Any]], learner: 
             f"| {label} | {s['iqm_return']:.1f} [{lo:.1f}, {hi:.1f}] | {p} | "
             f"{s['speed_error']:.3f} | {s['falls']}/{s['episodes']} | {s['trips_per_m']:.2f} | "
             f"{s['hip_torque_ratio']:.2f} | {s['knee_torque_ratio']:.2f} | "
-            f"{s['at_torque_limit']:.1%} | {s['peak_winding_max']:.0f} |"
+            f"{s['at_torque_limit']:.1%} | {s['peak_winding_max']:.0f} | "
+            f"{s.get('arm_work', np.nan):.1f} |"
         )
     return "\n".join(lines)
 
