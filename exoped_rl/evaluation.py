@@ -175,6 +175,31 @@ def evaluation_env_kwargs(
     return dict(first), f"the training config of {runs[0].label}"
 
 
+def load_policies(
+    specs: Sequence[str],
+    env_id: str,
+    env_kwargs: Mapping[str, Any] | None = None,
+    which: str = "best",
+) -> tuple[list[LoadedPolicy], dict[str, Any], str]:
+    """The policies of ``specs`` for ``env_id``, and the env kwargs to evaluate them with
+    (``evaluation_env_kwargs``: the given ones, else a run's) and where those came from."""
+    from exoped_rl.envs import make_env
+
+    if not specs:
+        raise EvaluationError("no policy to evaluate")
+    given = None if env_kwargs is None else check_env_kwargs(env_id, env_kwargs)
+    try:
+        probe = make_env(env_id, given or {})
+    except ConfigError:
+        raise
+    except (ValueError, TypeError, gym.error.Error) as e:
+        raise EvaluationError(f"cannot make {env_id}: {e}") from None
+    loaded = [resolve_policy(spec, probe, env_id, which) for spec in specs]
+    probe.close()
+    kwargs, source = evaluation_env_kwargs(loaded, given)
+    return loaded, kwargs, source
+
+
 def evaluate(
     specs: Sequence[str],
     env_id: str,
@@ -205,16 +230,7 @@ def evaluate(
     if which not in ("best", "final"):
         raise EvaluationError(f"which must be 'best' or 'final', got {which!r}")
     out = Path(out)
-    given = None if env_kwargs is None else check_env_kwargs(env_id, env_kwargs)
-    try:
-        probe = make_env(env_id, given or {}, max_episode_steps)
-    except ConfigError:
-        raise
-    except (ValueError, TypeError, gym.error.Error) as e:
-        raise EvaluationError(f"cannot make {env_id}: {e}") from None
-    loaded = [resolve_policy(spec, probe, env_id, which) for spec in specs]
-    probe.close()
-    kwargs, kwargs_source = evaluation_env_kwargs(loaded, given)
+    loaded, kwargs, kwargs_source = load_policies(specs, env_id, env_kwargs, which)
     _unique_labels(loaded)
     try:
         env = make_env(env_id, kwargs, max_episode_steps, "rgb_array" if video else None)

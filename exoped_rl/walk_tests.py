@@ -49,9 +49,10 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 
+from exoped_env.core.checks import check_positive
 from exoped_env.rollout import Step, rollout
 from exoped_rl.episodes import acting
-from exoped_rl.loading import EvaluationError, LoadedPolicy
+from exoped_rl.loading import LoadedPolicy
 
 PROTOCOLS = ("10mwt", "6mwt")
 DEFAULT_HEIGHTS = (1.55, 1.65, 1.75, 1.85, 1.95)  # m: the envs' pilot range in 10 cm steps
@@ -340,13 +341,6 @@ def _fall(fallen: np.ndarray, dt: float) -> tuple[bool, float, int]:
     return True, dt * (int(ticks[0]) + 1), int(ticks[0]) + 1
 
 
-def _check_positive(name: str, value: float, unit: str) -> float:
-    value = float(value)
-    if not (math.isfinite(value) and value > 0.0):
-        raise ValueError(f"{name} must be > 0 {unit}, got {value!r}")
-    return value
-
-
 # ---------------------------------------------------------------------------- the protocols
 def ten_metre_walk(
     env_id: str,
@@ -430,7 +424,7 @@ def six_minute_walk(
     ``hot_winding`` (deg C): the time with any winding hotter counts in ``time_hot``. The
     drives' limits must be in force (``drive_limits="full"`` where the id has the argument).
     """
-    split = _check_positive("split", split, "s")
+    split = check_positive("split", split, "s")
     ticks, _, patients, settings = _prepare(env_id, heights, bmis, env_kwargs, "duration", duration)
     if settings.get("drive_limits", "full") != "full":
         raise ValueError(
@@ -488,7 +482,7 @@ def _prepare(
 ) -> tuple[int, float, list[Patient], dict[str, Any]]:
     """Ticks of ``seconds`` (checked as ``name``), the tick, the patients (checked against the
     env's pilot ranges) and the env's settings."""
-    seconds = _check_positive(name, seconds, "s")
+    seconds = check_positive(name, seconds, "s")
     settings = env_defaults(env_id, env_kwargs)
     patients = patient_grid(heights, bmis)
     _check_patients(patients, settings, env_id)
@@ -697,24 +691,11 @@ def evaluate_protocol(
     """Run ``protocol`` for every policy of ``specs`` on the same patients; write into ``out``
     ``<protocol>.csv``, ``<protocol>.md`` (table, references, command, wall-clock) and
     ``plots/<protocol>_*.png``. Env kwargs as ``exoped_rl.evaluation.evaluate`` takes them."""
-    from exoped_rl.config import ConfigError, check_env_kwargs
-    from exoped_rl.evaluation import evaluation_env_kwargs
-    from exoped_rl.loading import resolve_policy
+    from exoped_rl.evaluation import load_policies
 
     if protocol not in PROTOCOLS:
         raise ValueError(f"protocol must be one of {', '.join(PROTOCOLS)}, got {protocol!r}")
-    if not specs:
-        raise EvaluationError("no policy to evaluate")
-    given = None if env_kwargs is None else check_env_kwargs(env_id, env_kwargs)
-    try:
-        probe = gym.make(env_id, **(given or {}))
-    except ConfigError:
-        raise
-    except (ValueError, TypeError, gym.error.Error) as e:
-        raise EvaluationError(f"cannot make {env_id}: {e}") from None
-    loaded = [resolve_policy(spec, probe, env_id, which) for spec in specs]
-    probe.close()
-    kwargs, source = evaluation_env_kwargs(loaded, given)
+    loaded, kwargs, source = load_policies(specs, env_id, env_kwargs, which)
     seen: dict[str, int] = {}
     for p in loaded:  # the same policy twice gets two labels
         seen[p.label] = seen.get(p.label, 0) + 1
