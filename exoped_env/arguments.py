@@ -16,8 +16,8 @@ from exoped_env.core.rewards import RewardWeights
 from exoped_env.model import check_model_argument
 from exoped_env.obstacles import ObstacleSettings
 
-#: The face's own keyword arguments (rendering), not the tick's.
-FACE_KEYS = ("render_mode", "width", "height")
+#: The face's own keyword arguments (rendering, the decision interface), not the tick's.
+FACE_KEYS = ("render_mode", "width", "height", "decision", "max_episode_ticks")
 _MAX_WEIGHT = 1e6
 #: keyword argument -> RewardWeights field, each a weight in [0, _MAX_WEIGHT]
 _WEIGHTS = {

@@ -11,8 +11,6 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-import numpy as np
-
 from exoped_env.batch_env import CONTROL_DT
 from exoped_env.core.actions import (
     DEFAULT_CLEARANCE_RANGE,
@@ -116,6 +114,19 @@ class ExopedEnv(ExopedFace):
     setpoints are clamped to the joint limits, and the drives cannot exceed their voltage,
     current and thermal limits, whatever the action.
 
+    ## Decision interface
+    By default (``decision="tick"``) an env step is one control tick, as above. With
+    ``decision="stride"`` an env step is one stride of the gait (one leg's swing): the action
+    sets that stride's Ls, Hs and ts, held from its first tick to its last; the env runs the
+    stride's ticks and returns the observation of the next stride's first tick, the sum of
+    the ticks' rewards (each ``reward_<name>`` summed in ``info``), ``info["ticks"]`` (how
+    many ticks ran) and the other ``info`` entries combined over the ticks as
+    ``exoped_env.strides.AGGREGATES`` says (sums, means, maxima, last values). A fall ends
+    the step at once. The episode is still 1000 ticks (20 s) of simulated time: the env
+    truncates itself at ``max_episode_ticks`` ticks (default 1000), in mid-stride if need be;
+    the registered step limit then counts strides and is never reached first. The ticks are
+    those of the tick interface with the action held over the stride, bit for bit.
+
     ## Observation Space
     ``Box(-10, 10, (29,), float64)`` (``ExopedObstacles-v2`` adds obstacle readings), what
     the exoskeleton senses or knows, each divided by a fixed scale so that typical values are
@@ -203,7 +214,8 @@ class ExopedEnv(ExopedFace):
     Terminates on a fall (pelvis below ``fall_height`` times its standing height, or
     ``|torso pitch| > max_pitch``) and on a physics error (``info["physics_error"]``; the
     observation is then the last valid one and ``reset()`` recovers). Truncated by the
-    registered time limit (1000 ticks, 20 s).
+    registered time limit (1000 ticks, 20 s), or by the env itself after
+    ``max_episode_ticks`` ticks (the stride interface's time limit).
 
     ## Arguments
     All keyword-only; ``configs/env/exoped.yaml`` lists them one to one.
@@ -212,6 +224,8 @@ class ExopedEnv(ExopedFace):
     |---|---|---|---|
     | render_mode | None | - | "rgb_array" (offscreen) or "human" |
     | width, height | 480, 480 | px | rendered image size |
+    | decision | "tick" | - | an env step per control tick, or "stride": one per stride |
+    | max_episode_ticks | None | ticks | the env truncates here (None: 1000 with "stride") |
     | pilot_height, pilot_mass | None, None | m, kg | fix one pilot (mass: 75 x (h/1.75)^2) |
     | pilot_height_range | (1.55, 1.95) | m | else a pilot per episode, height uniform here |
     | pilot_bmi_range | (18.5, 30.0) | kg/m^2 | and body mass index uniform here |
@@ -249,6 +263,8 @@ class ExopedEnv(ExopedFace):
     | reset_noise_scale | 0.01 | rad, rad/s | uniform noise on the start |
 
     ## Version History
+    - v2 (exoped 0.5): the stride interface (``decision``, ``max_episode_ticks``); the tick
+      interface and its dynamics unchanged.
     - v2 (exoped 0.4): the arms on the bars never add energy to the walk: they brake the
       pelvis when it moves forward faster than planned, hold it against moving backward
       (``arm_damping``), and push it along its planned acceleration only with energy they
@@ -276,6 +292,8 @@ class ExopedEnv(ExopedFace):
         render_mode: str | None = None,
         width: int = 480,
         height: int = 480,
+        decision: str = "tick",
+        max_episode_ticks: int | None = None,
         pilot_height: float | None = None,
         pilot_mass: float | None = None,
         pilot_height_range: tuple[float, float] = PILOT_HEIGHT_RANGE,
@@ -471,8 +489,3 @@ class ExopedWalkTestEnv(ExopedEnv):
         self._set_up(kwargs)
         self.test_duration = self.core.test_duration  # s
         self.test_ticks = self.core.test_ticks  # the episode's length in ticks
-
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        obs, reward, terminated, _, info = super().step(action)
-        truncated = bool(self.core.episode_ticks[0] >= self.test_ticks)  # the test is over
-        return obs, reward, terminated, truncated, info

@@ -20,12 +20,39 @@ from gymnasium import spaces
 
 from exoped_env.arguments import FACE_KEYS, tick_arguments
 from exoped_env.batch_env import OBS_LIMIT, ExopedBatch
-from exoped_env.core.checks import check_number
+from exoped_env.core.checks import check_integer, check_number
 from exoped_env.core.gait import GaitGenerator
+from exoped_env.strides import DECISIONS, run_strides
 
 # what a user may write into env.data between ticks (state, pushes, forces); it reaches the
 # simulation at the next step or reset
 _USER_FIELDS = ("qpos", "qvel", "act", "xfrc_applied", "qfrc_applied")
+#: ticks: the registered time limit (20 s at 20 ms), the stride interface's default
+DEFAULT_MAX_EPISODE_TICKS = 1000
+
+
+def check_decision(decision: Any) -> str:
+    """``decision`` if it is one of ``DECISIONS``, else ValueError naming it."""
+    if decision not in DECISIONS:
+        raise ValueError(f"decision must be one of {DECISIONS}, got {decision!r}")
+    return decision
+
+
+def episode_tick_limit(kwargs: dict[str, Any], core: ExopedBatch) -> int | None:
+    """The ticks after which the env itself truncates an episode (None: never).
+
+    ``max_episode_ticks`` if given; in the stride interface otherwise the registered time
+    limit's ticks (its env steps are strides, so Gymnasium's TimeLimit does not count
+    ticks); a timed test's ticks (``ExopedWalkTest-v1``) bound it in both interfaces.
+    """
+    limit = kwargs.get("max_episode_ticks")
+    if limit is not None:
+        limit = check_integer("max_episode_ticks", limit, 1)
+    elif kwargs.get("decision", "tick") == "stride":
+        limit = DEFAULT_MAX_EPISODE_TICKS
+    if core.test_ticks is not None:
+        limit = core.test_ticks if limit is None else min(limit, core.test_ticks)
+    return limit
 
 
 class ExopedFace(gym.Env):
@@ -47,7 +74,9 @@ class ExopedFace(gym.Env):
         self.render_mode = render_mode
         self.width = int(check_number("width", kwargs["width"], 16, 4096, "px"))
         self.height = int(check_number("height", kwargs["height"], 16, 4096, "px"))
+        self.decision = check_decision(kwargs.get("decision", "tick"))
         self.core = core = make_core(type(self), kwargs, n_envs=1, nthread=1)
+        self.max_episode_ticks = episode_tick_limit(kwargs, core)
         self.dt = core.dt  # control period (s), as in Gymnasium's envs
         self.physics_dt = core.physics_dt
         self.n_substeps = core.n_substeps
@@ -158,7 +187,13 @@ class ExopedFace(gym.Env):
         if not np.isfinite(a).all():
             raise ValueError(f"action must be finite, got {a.tolist()}")
         self._push()
-        result = self.core.step(a[None])
+        limit = self.max_episode_ticks
+        if self.decision == "stride":
+            result = run_strides(self.core, a[None], np.ones(1, dtype=bool), limit)
+            truncated = bool(result.truncated[0])
+        else:
+            result = self.core.step(a[None])
+            truncated = limit is not None and bool(self.core.episode_ticks[0] >= limit)
         if self._data is not None:
             self._pull()
         # one env's values: (1,) arrays as Python numbers, (1, ...) arrays as (...) arrays
@@ -171,7 +206,7 @@ class ExopedFace(gym.Env):
             result.observation[0].copy(),
             float(result.reward[0]),
             bool(result.terminated[0]),
-            False,
+            truncated,
             info,
         )
 

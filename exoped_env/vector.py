@@ -20,7 +20,8 @@ from gymnasium.vector.utils import batch_space
 from exoped_env.batch_env import OBS_LIMIT, ExopedBatch
 from exoped_env.core.checks import check_integer
 from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv
-from exoped_env.face import make_core
+from exoped_env.face import check_decision, episode_tick_limit, make_core
+from exoped_env.strides import run_strides
 
 __all__ = ["ExopedObstaclesVectorEnv", "ExopedVectorEnv", "ExopedWalkTestVectorEnv"]
 
@@ -34,7 +35,8 @@ class ExopedVectorEnv(VectorEnv):
     Args:
         num_envs: number of envs N.
         max_episode_steps: truncation after this many steps of an episode (the registered
-            time limit, 1000 ticks).
+            time limit, 1000 ticks; with ``decision="stride"`` a step is a stride, and the
+            envs truncate at ``max_episode_ticks`` ticks, 1000 by default).
         nthread: threads of MuJoCo's batch (default: the cores this process may use).
         autoreset_mode: ``AutoresetMode.NEXT_STEP`` (Gymnasium's default: the step after an
             episode's end resets that env, ignores its action and returns reward 0) or
@@ -43,7 +45,9 @@ class ExopedVectorEnv(VectorEnv):
             info in ``info["final_info"]``).
         render_mode: None or "rgb_array"; ``render()`` renders ``render_envs``.
         render_envs: indices of the envs that ``render()`` renders (default: env 0).
-        **env_kwargs: the keyword arguments of the single env (``ExopedEnv``), one to one.
+        **env_kwargs: the keyword arguments of the single env (``ExopedEnv``), one to one;
+            with ``decision="stride"`` each env runs until its own stride ends in every step
+            (those whose stride ended first wait for the others, unstepped).
 
     Infos are Gymnasium's dict of arrays, each key with its ``_key`` mask. ``model`` is the
     MuJoCo model and ``physics`` the live state of the N simulations as ``(N, ...)`` arrays
@@ -75,7 +79,9 @@ class ExopedVectorEnv(VectorEnv):
         if max_episode_steps is not None:
             max_episode_steps = check_integer("max_episode_steps", max_episode_steps, 1)
         self.num_envs = check_integer("num_envs", int(num_envs), 1)
+        self.decision = check_decision(env_kwargs.get("decision", "tick"))
         self.core: ExopedBatch = make_core(self.env_cls, env_kwargs, self.num_envs, nthread)
+        self.max_episode_ticks = episode_tick_limit(env_kwargs, self.core)
         self.env_kwargs = dict(env_kwargs)
         self.max_episode_steps = max_episode_steps
         self.autoreset_mode = mode
@@ -135,17 +141,24 @@ class ExopedVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         actions = np.asarray(actions, dtype=np.float64).reshape(self.num_envs, 3)
         resetting = self._autoreset.copy()
-        if resetting.any():  # NEXT_STEP: these envs start over and are not stepped
-            result = self.core.step(actions, active=~resetting)
+        limit = self.max_episode_ticks
+        if self.decision == "stride":
+            result = run_strides(self.core, actions, ~resetting, limit)
+            truncated = result.truncated.copy()
         else:
-            result = self.core.step(actions)
+            if resetting.any():  # NEXT_STEP: these envs start over and are not stepped
+                result = self.core.step(actions, active=~resetting)
+            else:
+                result = self.core.step(actions)
+            truncated = np.zeros(self.num_envs, dtype=bool)
+            if limit is not None:
+                truncated = self.core.episode_ticks >= limit
         obs = result.observation.copy()
         reward = result.reward.copy()
         terminated = result.terminated.copy()
         self._elapsed += 1
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        if self.max_episode_steps is not None:
-            truncated = self._elapsed >= self.max_episode_steps  # as TimeLimit: even if terminated
+        if self.max_episode_steps is not None:  # as TimeLimit: even if terminated
+            truncated = truncated | (self._elapsed >= self.max_episode_steps)
         infos = self._step_infos(result.info, ~resetting)
         done = terminated | truncated
         if resetting.any():

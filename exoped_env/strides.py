@@ -1,0 +1,167 @@
+"""One decision per stride: an env step that runs every tick of one stride of the gait.
+
+With ``decision="stride"`` an env step takes one action, holds it for the ticks of the
+stride that starts now (one leg's swing), and returns when the next stride has begun: its
+observation is the next stride's first, its reward the sum of the ticks' rewards. A fall or
+a physics error ends the step at once (terminated); the episode's tick limit ends it in
+mid-stride (truncated). Holding an action for a stride in the tick interface gives the same
+ticks bit for bit: the tick interface takes each action at once, so an action held from a
+stride's first tick to its last is that stride's gait either way.
+
+In a batch every env runs until its own stride ends: ``ExopedBatch.step(..., active=...)``
+steps only those still inside theirs (MuJoCo steps only those), the others wait.
+
+What the ticks of a step reported is aggregated per ``info`` key (``AGGREGATES``): sums of
+what adds up (reward terms, the arms' work, slip), means of per-tick averages (power,
+squared torques, velocity), the RMS of the tracking error, maxima of temperatures and peaks,
+the minimum of the torque limit, "any" of flags, and the last value of states (position,
+stride, trips, gait parameters). ``info["ticks"]`` is the number of ticks the step ran.
+"""
+
+from __future__ import annotations
+
+from typing import Any, NamedTuple
+
+import numpy as np
+
+#: how an env decides: each control tick, or once per stride
+DECISIONS = ("tick", "stride")
+#: ticks a stride may take at most (4 s steps and a cut's remainder are far below): a guard
+#: against a stride that never ends, not a limit any gait reaches
+MAX_STRIDE_TICKS = 2000
+
+#: info key -> how the ticks of one stride step combine; keys not named keep the last value
+AGGREGATES: dict[str, str] = {
+    "arm_work": "sum",
+    "slip": "sum",
+    "new_trips": "sum",
+    "electrical_power": "mean",
+    "joint_torque_sq": "mean",
+    "torque_at_limit": "mean",
+    "jerk_sq": "mean",
+    "x_velocity": "mean",
+    "slip_speed": "mean",
+    "tracking_error": "rms",
+    "winding_temperature": "max",
+    "housing_temperature": "max",
+    "max_joint_speed": "max",
+    "ik_excess": "max",
+    "torque_limit": "min",
+    "fallen": "any",
+    "action_clipped": "any",
+    "reference_clipped": "any",
+    "ik_clamped": "any",
+    "step_time_clamped": "any",
+    "landing_committed": "any",
+    "clearance_unreachable": "any",
+}
+
+
+def aggregate_of(key: str) -> str:
+    """How ``info[key]`` combines over a stride's ticks (reward terms are summed)."""
+    return "sum" if key.startswith("reward_") else AGGREGATES.get(key, "last")
+
+
+class StrideStep(NamedTuple):
+    """One stride step of N envs: rows of envs that did not take part are meaningless."""
+
+    observation: np.ndarray  # (N, n_obs): each env's first observation of its next stride
+    reward: np.ndarray  # (N,) the sum over the stride's ticks
+    terminated: np.ndarray  # (N,) bool: a fall or a physics error ended the stride
+    truncated: np.ndarray  # (N,) bool: the episode's tick limit ended it
+    info: dict[str, np.ndarray]  # aggregated per AGGREGATES, with "ticks" (N,)
+
+
+class _Aggregator:
+    """The ``info`` of N envs combined over the ticks of a stride step (see AGGREGATES)."""
+
+    def __init__(self, n: int) -> None:
+        self.n = n
+        self.ticks = np.zeros(n, dtype=np.int64)
+        self.values: dict[str, np.ndarray] = {}
+
+    def add(self, rows: np.ndarray, info: dict[str, np.ndarray]) -> None:
+        first = self.ticks == 0
+        self.ticks[rows] += 1
+        for key, value in info.items():
+            value = np.asarray(value)
+            rule = aggregate_of(key)
+            if key not in self.values:
+                self.values[key] = _start(value, rule)
+            acc = self.values[key]
+            if key == "physics_error":  # a message, kept once there is one
+                acc[rows] = np.where(value[rows] != "", value[rows], acc[rows])
+            elif rule in ("sum", "mean"):
+                acc[rows] += value[rows]
+            elif rule == "rms":
+                acc[rows] += np.square(value[rows])
+            elif rule in ("max", "min"):
+                new = first[rows].reshape((-1,) + (1,) * (acc.ndim - 1))
+                pick = np.maximum if rule == "max" else np.minimum
+                acc[rows] = np.where(new, value[rows], pick(acc[rows], value[rows]))
+            elif rule == "any":
+                acc[rows] |= value[rows]
+            else:
+                acc[rows] = value[rows]
+
+    def result(self) -> dict[str, np.ndarray]:
+        ticks = np.maximum(self.ticks, 1)
+        out: dict[str, np.ndarray] = {}
+        for key, acc in self.values.items():
+            rule = aggregate_of(key)
+            per = ticks.reshape((-1,) + (1,) * (acc.ndim - 1))
+            if key == "physics_error":
+                out[key] = acc
+            elif rule == "mean":
+                out[key] = acc / per
+            elif rule == "rms":
+                out[key] = np.sqrt(acc / per)
+            else:
+                out[key] = acc
+        out["ticks"] = self.ticks.copy()
+        return out
+
+
+def _start(value: np.ndarray, rule: str) -> np.ndarray:
+    if value.dtype == object or value.dtype.kind in "US":
+        return np.full(value.shape, "", dtype=object)
+    if rule == "any":
+        return np.zeros(value.shape, dtype=bool)
+    if rule in ("sum", "mean", "rms"):
+        return np.zeros(value.shape, dtype=np.float64)
+    return np.zeros_like(value)
+
+
+def run_strides(
+    core: Any, actions: np.ndarray, live: np.ndarray, max_ticks: int | None
+) -> StrideStep:
+    """Every env of ``live`` (N,) bool runs the stride that starts now with its row of
+    ``actions`` (N, 3) held, until its next stride begins, it falls or fails, or its
+    episode reaches ``max_ticks`` ticks (None: no limit). ``core`` is an ``ExopedBatch``."""
+    n = core.n_envs
+    live = np.asarray(live, dtype=bool).copy()
+    start = core.gait.stride.copy()
+    obs = core.last_obs.copy()
+    reward = np.zeros(n)
+    terminated = np.zeros(n, dtype=bool)
+    truncated = np.zeros(n, dtype=bool)
+    acc = _Aggregator(n)
+    running = live.copy()
+    ticks = 0
+    while running.any():
+        if ticks >= MAX_STRIDE_TICKS:
+            rows = np.flatnonzero(running).tolist()
+            raise RuntimeError(f"the strides of envs {rows} did not end in {ticks} ticks")
+        result = core.step(actions, active=None if running.all() else running)
+        ticks += 1
+        acc.add(running, result.info)
+        reward[running] += result.reward[running]
+        ended = result.info["stride"] != start
+        term = running & result.terminated
+        trunc = running & (core.episode_ticks >= max_ticks) if max_ticks else np.zeros(n, bool)
+        done = running & (ended | term | trunc)
+        obs[done] = result.observation[done]
+        terminated |= term
+        truncated |= trunc
+        running &= ~done
+    return StrideStep(obs, reward, terminated, truncated, acc.result())
