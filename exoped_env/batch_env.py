@@ -381,9 +381,10 @@ class ExopedBatch:
         Raises ValueError, naming the row, if an action is not finite; nothing is stepped then.
         """
         if active is not None and not np.all(active):
-            saved = self._save_rows(~np.asarray(active, dtype=bool))
-            actions = np.where(np.asarray(active)[:, None], actions, 0.0)
-            result = self._step(actions, np.flatnonzero(active))
+            active = np.asarray(active, dtype=bool)
+            saved = self._save_rows(~active)
+            actions = np.where(active[:, None], actions, 0.0)  # theirs need not be valid
+            result = self._step(actions, np.flatnonzero(active), hold=~active)
             self._restore_rows(saved)
             return result
         return self._step(actions, None)
@@ -418,8 +419,11 @@ class ExopedBatch:
         self.gait.restore_rows(saved["gait"])
         self.drives.write_torque_limit()
 
-    def _step(self, actions: np.ndarray, ids: np.ndarray | None) -> StepResult:
-        planned = self.setpoints.plan(self.gait, actions, self.patients.step_length_scale)
+    def _step(
+        self, actions: np.ndarray, ids: np.ndarray | None, hold: np.ndarray | None = None
+    ) -> StepResult:
+        scale = self.patients.step_length_scale
+        planned = self.setpoints.plan(self.gait, actions, scale, hold)
         plan, reference = planned.samples, planned.reference
         ctrl = self.physics.control_buffer()
         self.drives.set_setpoints(ctrl, reference, planned.reference_velocity)

@@ -93,7 +93,9 @@ class CommandTracker:
             return
         due = self.episode_time >= self.next_command - 1e-9
         if ids is not None:
-            due &= np.isin(np.arange(due.size), ids)
+            among = np.zeros(due.size, dtype=bool)
+            among[ids] = True
+            due &= among
         if due.any():
             self._draw(np.flatnonzero(due), rngs)
 

@@ -135,7 +135,9 @@ class ObstacleCourse:
         cfg = self.settings
         behind = self.obstacle_x + cfg.depth < self._rear_foot_x()[:, None] - _LEFT_BEHIND
         if ids is not None:  # only the envs stepped
-            behind &= np.isin(np.arange(self.physics.n_envs), ids)[:, None]
+            stepped = np.zeros(self.physics.n_envs, dtype=bool)
+            stepped[ids] = True
+            behind &= stepped[:, None]
         for i, k in zip(*np.nonzero(behind), strict=True):  # rare: one per metre walked
             rng = rngs[int(i)]
             gap = float(rng.uniform(*cfg.spacing_range))

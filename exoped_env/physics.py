@@ -149,7 +149,11 @@ class BatchPhysics:
         start = self.time.copy()
         errors = np.full(self.n_envs, "", dtype=object)
         # the rows to step write into the buffers (a subset, rare, into fresh arrays first)
-        target = out if ids is None else {k: np.empty_like(v[ids]) for k, v in out.items()}
+        target = (
+            out
+            if ids is None
+            else {k: np.empty((len(ids), *v.shape[1:]), v.dtype) for k, v in out.items()}
+        )
         try:
             if ids is None:  # every tick: straight to C, with the buffers checked at build
                 failed = self.batch._b.rollout(None, self.n_substeps, ctrl, _CTRL, self._records)
@@ -168,18 +172,20 @@ class BatchPhysics:
                 errors[i] = f"MuJoCo error: {self.batch.error(i)}"
                 row = i if ids is None else int(np.flatnonzero(np.asarray(ids) == i)[0])
                 target[_TIME][row] = start[i]
+        stepped = None
         if ids is not None:
             for item, values in target.items():
                 out[item][ids] = values
-            start = start.copy()
-            start[np.setdiff1d(np.arange(self.n_envs), ids)] = np.nan  # not stepped: no check
+            stepped = np.zeros(self.n_envs, dtype=bool)
+            stepped[ids] = True
+            start = np.where(stepped, start, np.nan)  # not stepped: no check
         # a simulation whose warning counters rose (bad qpos, qvel or qacc) stops stepping and
         # repeats its last records: its clock falls short of the tick
         expected = start + self.n_substeps * self.model.opt.timestep
         short = out[_TIME][:, -1, 0] < expected - 0.5 * self.model.opt.timestep  # NaN: False
         bad = ~np.isfinite(out["qpos"][:, -1]).all(axis=1)
-        if ids is not None:
-            bad &= np.isin(np.arange(self.n_envs), ids)
+        if stepped is not None:
+            bad &= stepped
         for i in np.flatnonzero((short | bad) & (errors == "")):
             errors[i] = "MuJoCo instability: NaN, Inf or huge value in qpos, qvel or qacc"
         return PhysicsTick(out[_TIME][:, :, 0], out["qpos"], out["act"], out["sensordata"], errors)

@@ -108,11 +108,20 @@ class Setpoints:
         return self.action_map.to_action(self.params, step_length_scale)
 
     def plan(
-        self, gait: BatchGaitGenerator, actions: np.ndarray, step_length_scale: np.ndarray
+        self,
+        gait: BatchGaitGenerator,
+        actions: np.ndarray,
+        step_length_scale: np.ndarray,
+        hold: np.ndarray | None = None,
     ) -> Plan:
-        """One tick of ``actions`` (N, 3): checked, mapped, planned, clamped."""
+        """One tick of ``actions`` (N, 3): checked, mapped, planned, clamped.
+
+        ``hold`` (N,) bool keeps those envs' parameters in force whatever their action (envs
+        a batch does not step this tick: an unchanged plan is not planned again)."""
         actions = _checked(actions, step_length_scale.size)
         values, action_clipped = self.action_map.map_batch(actions, step_length_scale)
+        if hold is not None:
+            values = np.where(hold[:, None], self.params, values)
         if self.per_stride:
             stride = gait.stride
             new = stride != self.held_stride

@@ -73,46 +73,43 @@ class StrideStep(NamedTuple):
 
 
 class _Aggregator:
-    """The ``info`` of N envs combined over the ticks of a stride step (see AGGREGATES)."""
+    """The ``info`` of N envs combined over the ticks of a stride step (see AGGREGATES).
+
+    Each tick adds the rows that ran (a mask) with ufuncs' ``where=``: no fancy indexing."""
 
     def __init__(self, n: int) -> None:
         self.n = n
         self.ticks = np.zeros(n, dtype=np.int64)
-        self.values: dict[str, np.ndarray] = {}
+        self.values: dict[str, tuple[str, np.ndarray]] = {}
 
     def add(self, rows: np.ndarray, info: dict[str, np.ndarray]) -> None:
-        first = self.ticks == 0
-        self.ticks[rows] += 1
+        self.ticks += rows
         for key, value in info.items():
-            value = np.asarray(value)
-            rule = aggregate_of(key)
             if key not in self.values:
-                self.values[key] = _start(value, rule)
-            acc = self.values[key]
-            if key == "physics_error":  # a message, kept once there is one
-                acc[rows] = np.where(value[rows] != "", value[rows], acc[rows])
+                self.values[key] = _start(key, np.asarray(value))
+            rule, acc = self.values[key]
+            where = rows.reshape((-1,) + (1,) * (acc.ndim - 1))
+            if rule == "message":  # a physics error's message, kept once there is one
+                acc[rows & (value != "")] = value[rows & (value != "")]
             elif rule in ("sum", "mean"):
-                acc[rows] += value[rows]
+                np.add(acc, value, out=acc, where=where)
             elif rule == "rms":
-                acc[rows] += np.square(value[rows])
-            elif rule in ("max", "min"):
-                new = first[rows].reshape((-1,) + (1,) * (acc.ndim - 1))
-                pick = np.maximum if rule == "max" else np.minimum
-                acc[rows] = np.where(new, value[rows], pick(acc[rows], value[rows]))
+                np.add(acc, np.square(value), out=acc, where=where)
+            elif rule == "max":
+                np.maximum(acc, value, out=acc, where=where)
+            elif rule == "min":
+                np.minimum(acc, value, out=acc, where=where)
             elif rule == "any":
-                acc[rows] |= value[rows]
+                np.logical_or(acc, value, out=acc, where=where)
             else:
-                acc[rows] = value[rows]
+                np.copyto(acc, value, where=where)
 
     def result(self) -> dict[str, np.ndarray]:
         ticks = np.maximum(self.ticks, 1)
         out: dict[str, np.ndarray] = {}
-        for key, acc in self.values.items():
-            rule = aggregate_of(key)
+        for key, (rule, acc) in self.values.items():
             per = ticks.reshape((-1,) + (1,) * (acc.ndim - 1))
-            if key == "physics_error":
-                out[key] = acc
-            elif rule == "mean":
+            if rule == "mean":
                 out[key] = acc / per
             elif rule == "rms":
                 out[key] = np.sqrt(acc / per)
@@ -122,14 +119,18 @@ class _Aggregator:
         return out
 
 
-def _start(value: np.ndarray, rule: str) -> np.ndarray:
+def _start(key: str, value: np.ndarray) -> tuple[str, np.ndarray]:
+    """The rule of ``key`` and its accumulator, shaped as ``value``."""
     if value.dtype == object or value.dtype.kind in "US":
-        return np.full(value.shape, "", dtype=object)
+        return "message", np.full(value.shape, "", dtype=object)
+    rule = aggregate_of(key)
     if rule == "any":
-        return np.zeros(value.shape, dtype=bool)
+        return rule, np.zeros(value.shape, dtype=bool)
     if rule in ("sum", "mean", "rms"):
-        return np.zeros(value.shape, dtype=np.float64)
-    return np.zeros_like(value)
+        return rule, np.zeros(value.shape, dtype=np.float64)
+    if rule in ("max", "min"):
+        return rule, np.full(value.shape, -np.inf if rule == "max" else np.inf)
+    return rule, np.zeros_like(value)
 
 
 def run_strides(
