@@ -34,6 +34,7 @@ from exoped_rl.episodes import (  # noqa: F401  (run_episode, EpisodeResult: re-
 )
 from exoped_rl.loading import EvaluationError, LoadedPolicy, resolve_policy
 from exoped_rl.residual import ResidualPolicy
+from exoped_rl.stride_policy import PerStride, decides_per_stride, tick_interface
 from policies import make_baseline
 
 # ---------------------------------------------------------------------------------- tables
@@ -159,15 +160,17 @@ def evaluation_env_kwargs(
     """The env kwargs to evaluate with, and where they came from.
 
     Given kwargs win; else the runs' own (all runs must agree); else the env defaults.
+    Always the tick interface: a run trained per stride is asked once per stride
+    (``policy_on``), which runs the same ticks.
     """
     if given is not None:
-        return dict(given), "given"
+        return tick_interface(given), "given"
     runs = [p for p in policies if p.env_kwargs is not None]
     if not runs:
         return {}, "env defaults"
-    first = runs[0].env_kwargs
+    first = tick_interface(runs[0].env_kwargs)
     for p in runs[1:]:
-        if p.env_kwargs != first:
+        if tick_interface(p.env_kwargs) != first:
             raise EvaluationError(
                 f"{runs[0].label} and {p.label} were trained with different env kwargs; "
                 "pass the kwargs to evaluate with (--env-kwargs FILE)"
@@ -315,14 +318,18 @@ def evaluate(
 
 
 def policy_on(p: LoadedPolicy, model: Any, env: Any) -> Any:
-    """``p`` driving ``env`` (a single or a vector env): a baseline, a residual run through
-    its baseline, or the loaded ``model`` itself."""
+    """``p`` driving ``env`` (a single or a vector env of the tick interface): a baseline, a
+    residual run through its baseline, or the loaded ``model`` itself; a run trained in the
+    stride interface asked once per stride (``PerStride``)."""
     if p.kind == "baseline":
         return make_baseline(p.source, env)
+    policy = model
     if p.residual is not None:
         r = p.residual
-        return ResidualPolicy(model, make_baseline(r.base, env), r.scale, r.step_time_scale)
-    return model
+        policy = ResidualPolicy(model, make_baseline(r.base, env), r.scale, r.step_time_scale)
+    if decides_per_stride(p.env_kwargs):
+        policy = PerStride(policy, env)
+    return policy
 
 
 def write_plots(

@@ -81,13 +81,46 @@ def test_step_before_reset_and_non_finite_residuals_fail():
     [
         ({"base": "nonsense"}, "env.residual.base: unknown baseline 'nonsense'"),
         ({"base": "constant", "scale": 3.0}, r"env.residual.scale must be in \(0, 2\]"),
-        ({"scale": 0.2}, "env.residual.base is required"),
         ({"base": "constant", "sclae": 0.2}, "env.residual.sclae: unknown key"),
     ],
 )
 def test_bad_residual_configs_name_the_key(residual, message):
     with pytest.raises(ConfigError, match=message):
         config_from_dict({"algo": "ppo", "total_timesteps": 64, "env": {"residual": residual}})
+
+
+def test_the_default_base_is_the_gait_library():
+    config = config_from_dict(
+        {"algo": "ppo", "total_timesteps": 64, "env": {"residual": {"scale": 0.2}}}
+    )
+    assert config.env.residual.base == "gait_library"
+    assert config.env.residual.scale == 0.2
+
+
+@pytest.mark.parametrize("decision", ["tick", "stride"])
+def test_a_zero_residual_on_the_library_is_the_library_bit_for_bit(decision):
+    """In either interface the zero residual drives the env exactly as its base does."""
+    kw = dict(decision=decision, max_episode_ticks=400)
+    plain = gym.make("Exoped-v2", **kw)
+    base = make_baseline("gait_library", plain)
+    wrapped = ResidualAction(gym.make("Exoped-v2", **kw), "gait_library", 0.3)
+    obs, _ = plain.reset(seed=9)
+    wrapped_obs, _ = wrapped.reset(seed=9)
+    start, steps = True, 0
+    while True:
+        action, _ = base.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, reward, terminated, truncated, info = plain.step(action)
+        wrapped_obs, wrapped_reward, w_term, w_trunc, w_info = wrapped.step(
+            np.zeros(3, dtype=np.float32)
+        )
+        np.testing.assert_array_equal(w_info["base_action"], action)
+        np.testing.assert_array_equal(wrapped_obs, obs)
+        assert (wrapped_reward, w_term, w_trunc) == (reward, terminated, truncated)
+        steps += 1
+        if terminated or truncated:
+            break
+    assert steps >= (3 if decision == "stride" else 400)
 
 
 def test_a_baseline_that_does_not_fit_the_env_fails_at_load(tmp_path):

@@ -1,5 +1,7 @@
 """The stride interface (decision="stride"): one env step per stride of the gait."""
 
+from pathlib import Path
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -193,3 +195,84 @@ def test_bad_decision_arguments_name_the_parameter(kwargs, name):
         gym.make("Exoped-v2", **kwargs)
     with pytest.raises(ValueError, match=name):
         gym.make_vec("Exoped-v2", num_envs=2, vectorization_mode="vector_entry_point", **kwargs)
+
+
+class _Linear:
+    """A deterministic stand-in for a trained model: a fixed linear map of the observation."""
+
+    def __init__(self, n_obs):
+        self.w = np.random.default_rng(3).normal(0.0, 0.3, (n_obs, 3))
+
+    def predict(self, obs, state=None, episode_start=None, deterministic=True):
+        return np.tanh(np.asarray(obs) @ self.w).astype(np.float32), state
+
+
+def test_a_stride_policy_on_the_tick_interface_runs_the_stride_interfaces_ticks():
+    """PerStride asks the policy at each stride's first tick and holds its action: a tick
+    env then runs what the stride env runs, stride for stride, across episodes."""
+    from exoped_rl.stride_policy import PerStride
+
+    kw = dict(max_episode_ticks=250, **KW)
+    stride = gym.make("Exoped-v2", decision="stride", **kw)
+    ticks = gym.make("Exoped-v2", **kw)
+    model = _Linear(stride.observation_space.shape[0])
+    held = PerStride(model, ticks)
+    obs_s, _ = stride.reset(seed=70)
+    obs_t, _ = ticks.reset(seed=70)
+    episodes = 0
+    for _ in range(40):
+        obs_s, reward_s, term_s, trunc_s, info_s = stride.step(model.predict(obs_s)[0])
+        reward_t = 0.0
+        for _ in range(info_s["ticks"]):
+            obs_t, r, term_t, trunc_t, _ = ticks.step(held.predict(obs_t)[0])
+            reward_t += r
+        assert reward_t == reward_s
+        np.testing.assert_array_equal(obs_t, obs_s)
+        assert (term_t, trunc_t) == (term_s, trunc_s)
+        if term_s or trunc_s:
+            episodes += 1
+            obs_s, _ = stride.reset()
+            obs_t, _ = ticks.reset()
+    assert episodes >= 2
+
+
+def test_a_stride_policy_evaluates_on_the_plain_env_with_its_stride_return(tmp_path):
+    """evaluate() runs a run trained per stride on the tick interface through PerStride: its
+    episode returns are those of the stride interface (the same ticks, summed in another
+    grouping: equal to 1e-9 for returns below 1e3)."""
+    from exoped_rl.config import load_config
+    from exoped_rl.evaluation import evaluate
+    from exoped_rl.loading import load_model
+    from exoped_rl.training import train
+
+    root = Path(__file__).resolve().parent.parent
+    config = load_config(
+        root / "configs" / "smoke.yaml",
+        [
+            "total_timesteps=64",
+            "hyperparams.n_steps=32",
+            "hyperparams.batch_size=32",
+            "train.eval_freq=64",
+            "train.checkpoint_freq=64",
+            "env.kwargs={decision: stride, max_episode_ticks: 150}",
+        ],
+    )
+    run = train(config, tmp_path / "runs", command=["test"]).run_dir
+    result = evaluate([str(run)], "Exoped-v2", 2, tmp_path / "eval", plots=False)
+    assert result.results["env_kwargs"].get("decision", "tick") == "tick"
+    entry = result.results["policies"][0]
+    # the stride interface, both episodes side by side as the evaluation runs them (a model
+    # acts on a batch of observations, whose rows may differ in the last bits from one)
+    n = len(entry["episodes"])
+    venv = gym.make_vec(
+        "Exoped-v2", num_envs=n, vectorization_mode="vector_entry_point", decision="stride"
+    )
+    model = load_model(run / "best_model.zip", venv.single_observation_space.shape)
+    obs, _ = venv.reset(seed=0)
+    total, live = np.zeros(n), np.ones(n, dtype=bool)
+    while live.any():
+        obs, reward, terminated, truncated, _ = venv.step(model.predict(obs)[0])
+        total[live] += reward[live]
+        live &= ~(terminated | truncated)
+    for k, episode in enumerate(entry["episodes"]):
+        assert episode["metrics"]["return"] == pytest.approx(total[k], abs=1e-9)

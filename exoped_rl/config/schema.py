@@ -32,7 +32,10 @@ class ResidualConfig(Section):
     """Train a correction of a baseline's actions (``exoped_rl.residual``): the env gets
     ``clip(baseline + scale * agent, -1, 1)``."""
 
-    base: Str  # a baseline spec of policies/, e.g. obstacle_aware or constant:step_length=0.8
+    # a baseline spec of policies/, e.g. obstacle_aware or constant:step_length=0.8; the zero
+    # action is that baseline's choice exactly
+    base: Str = "gait_library"
+    # the residual's authority: the largest change of each action, in action units
     scale: _SCALE = 0.3
     # of the step time (None: scale); a change of ts re-plans the stride, so keep it small
     step_time_scale: _SCALE | None = None
