@@ -28,7 +28,14 @@ import numpy as np
 from exoped_rl.config import ConfigError, check_env_kwargs, config_from_dict, load_yaml
 from policies import is_baseline, make_baseline
 
-ALGORITHM_KEYS = (("policy_delay", "td3"), ("target_entropy", "sac"), ("clip_range", "ppo"))
+#: keys of an SB3 model file's data that tell its algorithm: all of a row's keys, first match
+ALGORITHM_KEYS = (
+    (("top_quantiles_to_drop_per_net",), "tqc"),
+    (("policy_delay", "target_entropy"), "crossq"),
+    (("policy_delay",), "td3"),
+    (("target_entropy",), "sac"),
+    (("clip_range",), "ppo"),
+)
 
 
 class EvaluationError(RuntimeError):
@@ -98,16 +105,19 @@ class NormalizedModel(ModelWrapper):
 
 # ---------------------------------------------------------------------------------- loading
 def detect_algorithm(model_path: Path) -> str:
-    """``"ppo"``, ``"sac"`` or ``"td3"`` from an SB3 model file's ``data`` (no unpickling)."""
+    """The algorithm (a key of ``ALGORITHMS``) of an SB3 model file, from its ``data`` (no
+    unpickling)."""
     try:
         with zipfile.ZipFile(model_path) as archive:
             data = json.loads(archive.read("data"))
     except (zipfile.BadZipFile, KeyError, ValueError, OSError) as e:
         raise EvaluationError(f"{model_path} is not a Stable-Baselines3 model file: {e}") from None
-    for key, algo in ALGORITHM_KEYS:
-        if key in data:
+    for keys, algo in ALGORITHM_KEYS:
+        if all(key in data for key in keys):
             return algo
-    raise EvaluationError(f"{model_path}: cannot tell the algorithm (not PPO, SAC or TD3)")
+    raise EvaluationError(
+        f"{model_path}: cannot tell the algorithm (not PPO, SAC, TD3, TQC or CrossQ)"
+    )
 
 
 def _run_config(folder: Path) -> Any:

@@ -1,4 +1,4 @@
-"""Train PPO, SAC or TD3 on an Exoped env from a validated ``Config``; resume a run.
+"""Train PPO, SAC, TD3, TQC or CrossQ on an Exoped env from a validated ``Config``; resume a run.
 
 Each run gets its own folder ``<out>/<env id>_<algo>_s<seed>_<YYYYmmdd-HHMMSS>/``::
 

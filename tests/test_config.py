@@ -36,7 +36,7 @@ def _error(data: dict) -> str:
 @pytest.mark.parametrize("path", TRAINING_CONFIGS, ids=lambda p: p.name)
 def test_shipped_training_configs_validate(path):
     config = load_config(path)  # builds the env once, too
-    assert config.algo in ("ppo", "sac", "td3")
+    assert config.algo in ("ppo", "sac", "td3", "tqc", "crossq")
     assert config.env.id in ("Exoped-v2", "ExopedObstacles-v2")
 
 
@@ -163,7 +163,16 @@ def test_schema_fields_are_constructor_arguments_of_sb3():
     from exoped_rl.config import hyperparams as hp
     from exoped_rl.config import schema
 
-    for algo, policy in (("ppo", ActorCriticPolicy), ("sac", SACPolicy), ("td3", TD3Policy)):
+    from sb3_contrib.crossq.policies import CrossQPolicy
+    from sb3_contrib.tqc.policies import TQCPolicy
+
+    for algo, policy in (
+        ("ppo", ActorCriticPolicy),
+        ("sac", SACPolicy),
+        ("td3", TD3Policy),
+        ("tqc", TQCPolicy),
+        ("crossq", CrossQPolicy),
+    ):
         accepted = set(hp.constructor_parameters(algo))
         ours = set(cfg.hyperparams_model(algo).model_fields) - set(cfg.OWN_HYPERPARAMS)
         assert set(hp.TYPES[algo]) <= ours <= accepted, algo
@@ -173,7 +182,7 @@ def test_schema_fields_are_constructor_arguments_of_sb3():
         assert schema._POLICY_KEYS[algo] | {"net_arch", "activation_fn"} <= policy_args, algo
 
 
-@pytest.mark.parametrize("algo", ["ppo", "sac", "td3"])
+@pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "tqc", "crossq"])
 def test_unset_hyperparameters_are_sb3s_defaults(algo):
     from exoped_rl.algorithms import ALGORITHMS, algorithm_kwargs
 

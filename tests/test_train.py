@@ -43,7 +43,7 @@ ALGORITHMS = {
         "normalize.reward=false",
     ],
 }
-RUN_NAME = re.compile(r"Exoped-v2_(ppo|sac|td3)_s0_\d{8}-\d{6}(_\d+)?")
+RUN_NAME = re.compile(r"Exoped-v2_(ppo|sac|td3|tqc|crossq)_s0_\d{8}-\d{6}(_\d+)?")
 
 
 def _cli(*args: str) -> subprocess.CompletedProcess:

@@ -1,4 +1,4 @@
-"""Train PPO, SAC or TD3 on an Exoped env from a YAML config, or resume a run.
+"""Train PPO, SAC, TD3, TQC or CrossQ on an Exoped env from a YAML config, or resume a run.
 
     python train.py --config configs/ppo_exoped.yaml [--set KEY=VALUE ...] [--out runs]
     python train.py --resume runs/Exoped-v2_ppo_s0_20250101-120000 [--set total_timesteps=N]

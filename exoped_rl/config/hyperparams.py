@@ -1,6 +1,6 @@
 """The ``hyperparams:`` section: keyword arguments of the SB3 algorithm's constructor.
 
-The names are those of the constructor of PPO, SAC or TD3 (read with ``inspect.signature``),
+The names are those of the constructor of PPO, SAC, TD3, TQC or CrossQ (read with ``inspect.signature``),
 and a value the config does not set is SB3's default (from the same signature). Every name
 is checked against the signature (an unknown one is an error with a did-you-mean); the
 known ones are also checked for type and range (``TYPES``), the others for the type of
@@ -41,14 +41,15 @@ from exoped_rl.config.validation import (
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
 
-Algorithm = Literal["ppo", "sac", "td3"]
+Algorithm = Literal["ppo", "sac", "td3", "tqc", "crossq"]
 
 
 def algorithm_class(algo: str) -> type[BaseAlgorithm]:
     """The SB3 class of ``algo`` (imported on first use: SB3 brings torch)."""
+    from sb3_contrib import TQC, CrossQ
     from stable_baselines3 import PPO, SAC, TD3
 
-    return {"ppo": PPO, "sac": SAC, "td3": TD3}[algo]
+    return {"ppo": PPO, "sac": SAC, "td3": TD3, "tqc": TQC, "crossq": CrossQ}[algo]
 
 
 @functools.cache
@@ -155,11 +156,19 @@ _TD3 = {
     "target_policy_noise": _float_in(0.0),
     "target_noise_clip": _float_in(0.0),
 }
+_TARGET_NETS = ("tau", "target_update_interval")  # CrossQ has no target networks
 #: Type and range of the arguments we know, by algorithm (the rest: by their annotation).
 TYPES: dict[str, dict[str, Any]] = {
     "ppo": {**_SHARED, **_PPO},
     "sac": {**_SHARED, **_OFF_POLICY, **_SAC},
     "td3": {**_SHARED, **_OFF_POLICY, **_TD3},
+    # sb3-contrib's: TQC is SAC with distributional critics that drop their top quantiles;
+    # CrossQ is SAC with batch-normalised critics and no target networks
+    "tqc": {**_SHARED, **_OFF_POLICY, **_SAC, "top_quantiles_to_drop_per_net": _at_least(0)},
+    "crossq": {
+        **{k: v for k, v in {**_SHARED, **_OFF_POLICY, **_SAC}.items() if k not in _TARGET_NETS},
+        "policy_delay": _at_least(1),
+    },
 }
 _SCALARS: dict[Any, Any] = {int: Int, float: Float, bool: Bool, str: Str}
 

@@ -108,8 +108,13 @@ _POLICY_KEYS = {  # PolicyConfig fields each algorithm accepts (besides the netw
     "ppo": {"log_std_init", "ortho_init"},
     "sac": {"log_std_init", "n_critics"},
     "td3": {"n_critics"},
+    "tqc": {"log_std_init", "n_critics"},
+    "crossq": {"log_std_init", "n_critics"},
 }
-_NET_ARCH_KEYS = {"ppo": {"pi", "vf"}, "sac": {"pi", "qf"}, "td3": {"pi", "qf"}}
+_NET_ARCH_KEYS = {
+    "ppo": {"pi", "vf"},
+    **{algo: {"pi", "qf"} for algo in ("sac", "td3", "tqc", "crossq")},
+}
 
 
 class TrainConfig(Section):
