@@ -152,8 +152,9 @@ def algorithm_kwargs(config: Config, n_actions: int) -> dict[str, Any]:
 
 
 def build_model(config: Config, venv: VecEnv, tensorboard: Path | None) -> BaseAlgorithm:
-    """A fresh model of ``config.algo`` on ``venv``."""
-    return ALGORITHMS[config.algo](
+    """A fresh model of ``config.algo`` on ``venv``; for a residual run its deterministic
+    action starts at zero (``zero_action_output``): step 0 is its base, exactly."""
+    model = ALGORITHMS[config.algo](
         "MlpPolicy",
         venv,
         seed=config.seed,
@@ -162,3 +163,25 @@ def build_model(config: Config, venv: VecEnv, tensorboard: Path | None) -> BaseA
         tensorboard_log=None if tensorboard is None else str(tensorboard),
         **algorithm_kwargs(config, int(np.prod(venv.action_space.shape))),
     )
+    if config.env.residual is not None:
+        zero_action_output(model)
+    return model
+
+
+def zero_action_output(model: BaseAlgorithm) -> None:
+    """Zero the last layer of the policy's action mean: its deterministic action is 0 for
+    every observation (squashed or not), while its gradients still flow (residual RL starts
+    at the hand-made controller this way)."""
+    policy = model.policy
+    if hasattr(policy, "action_net"):  # PPO's ActorCriticPolicy
+        layer = policy.action_net
+    else:  # SAC, TQC, CrossQ: actor.mu; TD3: the Linear before its Tanh
+        mu = policy.actor.mu
+        layer = (
+            mu
+            if isinstance(mu, torch.nn.Linear)
+            else [m for m in mu if isinstance(m, torch.nn.Linear)][-1]
+        )
+    with torch.no_grad():
+        layer.weight.zero_()
+        layer.bias.zero_()

@@ -91,14 +91,30 @@ class SaveBestStatistics(BaseCallback):
         return True
 
 
+class WallClockLimit(BaseCallback):
+    """Stops training once ``seconds`` of wall-clock have passed since it started."""
+
+    def __init__(self, seconds: float) -> None:
+        super().__init__()
+        self.seconds = float(seconds)
+        self._started = time.monotonic()
+
+    def _on_training_start(self) -> None:
+        self._started = time.monotonic()
+
+    def _on_step(self) -> bool:
+        return time.monotonic() - self._started < self.seconds
+
+
 class SeededEvalCallback(EvalCallback):
     """``EvalCallback`` that reseeds the eval env before each evaluation (the same episodes
     every time, so evaluations compare policies, not luck), evaluates once more at the end
     of training, and can continue the history of a resumed run."""
 
-    def __init__(self, *args: Any, eval_seed: int, **kwargs: Any) -> None:
+    def __init__(self, *args: Any, eval_seed: int, at_start: bool = False, **kwargs: Any) -> None:
         super().__init__(*args, **kwargs)
         self.eval_seed = eval_seed
+        self.at_start = at_start
         self.last_eval_step = -1
         self._started = time.monotonic()
         self._wall_offset = 0.0  # s of training before a resume
@@ -125,6 +141,11 @@ class SeededEvalCallback(EvalCallback):
             curve.write_text("\n".join(kept) + "\n")
             if len(kept) > 1:
                 self._wall_offset = float(kept[-1].split(",")[1])
+
+    def _on_training_start(self) -> None:
+        super()._on_training_start()
+        if self.at_start and self.num_timesteps == 0:  # not on a resume
+            self._evaluate()
 
     def _on_step(self) -> bool:
         if self.eval_freq > 0 and self.n_calls % self.eval_freq == 0:

@@ -53,7 +53,12 @@ from exoped_rl.algorithms import (
     make_vec_env,
     normalized,
 )
-from exoped_rl.callbacks import Checkpoints, SaveBestStatistics, SeededEvalCallback
+from exoped_rl.callbacks import (
+    Checkpoints,
+    SaveBestStatistics,
+    SeededEvalCallback,
+    WallClockLimit,
+)
 from exoped_rl.config import (
     Config,
     ConfigError,
@@ -308,10 +313,13 @@ def _learn(
             deterministic=True,
             verbose=config.train.verbose,
             eval_seed=config.train.eval_seed,
+            at_start=config.train.eval_at_start,
         )
         if resumed:
             evaluation.restore(paths, model.num_timesteps)
         callbacks.append(evaluation)
+    if config.train.time_limit is not None:
+        callbacks.append(WallClockLimit(config.train.time_limit))
     callbacks.extend(extra)
     remaining = config.total_timesteps - model.num_timesteps
     write_status(paths, "running", model.num_timesteps, config.total_timesteps)

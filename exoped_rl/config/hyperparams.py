@@ -1,6 +1,6 @@
 """The ``hyperparams:`` section: keyword arguments of the SB3 algorithm's constructor.
 
-The names are those of the constructor of PPO, SAC, TD3, TQC or CrossQ (read with ``inspect.signature``),
+The names are those of the constructor of PPO, SAC, TD3, TQC or CrossQ (``inspect.signature``),
 and a value the config does not set is SB3's default (from the same signature). Every name
 is checked against the signature (an unknown one is an error with a did-you-mean); the
 known ones are also checked for type and range (``TYPES``), the others for the type of

@@ -125,6 +125,11 @@ class TrainConfig(Section):
     eval_freq: Annotated[Int, interval(0)] = 25_000  # env steps; 0: no evaluation
     eval_episodes: Annotated[Int, interval(1)] = 5
     eval_seed: Annotated[Int, interval(0, 2**31 - 1)] = 1_000_000
+    # evaluate before the first update too (a residual's step 0 is its base's return)
+    eval_at_start: Bool = False
+    # s of wall-clock after which training stops (then saved and evaluated as at its end);
+    # None: only total_timesteps. A resumed run counts its time afresh.
+    time_limit: Annotated[Float, interval(1.0)] | None = None
     progress_bar: Bool = True
     device: Literal["cpu", "auto", "cuda"] = "cpu"
     torch_threads: Annotated[Int, interval(1, 256)] = 1
