@@ -111,12 +111,13 @@ _SMOKE = {
 _NORMALIZE = {"obs": True, "reward": True, "clip_obs": 10.0, "clip_reward": 10.0}
 _NORMALIZE_OBS = {**_NORMALIZE, "reward": False}
 _TRAIN = {"eval_seed": 1000000, "progress_bar": True, "device": "cpu", "torch_threads": 1}
+_TRAIN |= {"eval_at_start": False, "time_limit": None}
 _TRAIN |= {"log_interval": 1, "verbose": 1}
 _TRAIN_STUDY = {"checkpoint_freq": 200000, "keep_checkpoints": 3, "eval_freq": 100000}
 _TRAIN_STUDY |= {"eval_episodes": 50, **_TRAIN}
 _LEVEL = {"id": "Exoped-v2", "n_envs": 16, "vec_env": "batched", "max_episode_steps": None}
-_LEVEL |= {"residual": None, "n_kwargs": 45, "differ": {}}
-_OBSTACLES = {**_LEVEL, "id": "ExopedObstacles-v2", "n_kwargs": 52}
+_LEVEL |= {"residual": None, "n_kwargs": 47, "differ": {}}
+_OBSTACLES = {**_LEVEL, "id": "ExopedObstacles-v2", "n_kwargs": 54}
 _OFF_POLICY_ENV = {**_LEVEL, "n_envs": 1, "vec_env": "dummy"}
 _ON_OBSTACLE_AWARE = ("obstacle_aware", 0.3, 0.05)
 _TRAIN_OBSTACLES_RESIDUAL = {"checkpoint_freq": 50000, "keep_checkpoints": 3}
@@ -281,7 +282,7 @@ def test_shipped_run_folder_configs_load_as_trained(path):
     config = with_env_kwargs(config.model_copy(update={"env": successor}))
     algo, _, total, kwargs, env, normalize, train = EXPECTED[source]
     # the run folder lists the env's keywords of then: all but render_mode and those added
-    # since (parameter_updates, arm_damping)
-    env = {**env, "n_kwargs": env["n_kwargs"] - 3}
+    # since (parameter_updates, arm_damping, decision, max_episode_ticks)
+    env = {**env, "n_kwargs": env["n_kwargs"] - 5}
     train = {**train, "progress_bar": False, "eval_episodes": 10}  # validated on 10 then
     _check(config, (algo, seed, total, kwargs, env, normalize, train))

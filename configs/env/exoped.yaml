@@ -3,6 +3,8 @@
 render_mode: null
 width: 480
 height: 480
+decision: tick
+max_episode_ticks: null
 pilot_height: null
 pilot_mass: null
 pilot_height_range: [1.55, 1.95]

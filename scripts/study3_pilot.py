@@ -1,0 +1,82 @@
+"""Study 3's pilot (docs/learning_protocol.md): every setup of configs/study3/ on one task,
+training seed 0, two runs side by side, each stopped by its config's wall-clock limit.
+
+    python scripts/study3_pilot.py --env Exoped-v2 [--out results/study3/pilot] [--lanes 2]
+    python scripts/study3_pilot.py --env ExopedObstacles-v2
+
+A setup whose folder already holds a finished run (status complete) is skipped, so the
+pilot resumes where it stopped. On ExopedObstacles-v2 the env kwargs file is the obstacle
+task's and a residual's base is obstacle_aware.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import threading
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SETUPS = (
+    "ppo_stride_residual",
+    "crossq_stride_residual",
+    "sac_stride_residual",
+    "ppo_tick_residual",
+    "tqc_stride_residual",
+    "ppo_stride",
+)
+
+
+def _finished(folder: Path) -> bool:
+    for status in folder.glob("*/status.json"):
+        if json.loads(status.read_text()).get("state") == "complete":
+            return True
+    return False
+
+
+def _command(setup: str, env_id: str, out: Path) -> list[str]:
+    cmd = [sys.executable, str(ROOT / "train.py"), "--config", f"configs/study3/{setup}.yaml"]
+    cmd += ["--out", str(out), "--no-progress", "--set", f"env.id={env_id}"]
+    if env_id.startswith("ExopedObstacles"):
+        cmd += ["--set", "env.kwargs_file=../env/exoped_obstacles.yaml"]
+        if "residual" in setup:
+            cmd += ["--set", "env.residual.base=obstacle_aware"]
+    return cmd
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", required=True)
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "study3" / "pilot")
+    parser.add_argument("--lanes", type=int, default=2)
+    args = parser.parse_args()
+    queue = [s for s in SETUPS if not _finished(args.out / args.env / s)]
+    lock = threading.Lock()
+
+    def lane() -> None:
+        while True:
+            with lock:
+                if not queue:
+                    return
+                setup = queue.pop(0)
+            folder = args.out / args.env / setup
+            folder.mkdir(parents=True, exist_ok=True)
+            log = (folder / "train.log").open("w")
+            print(f"start {setup}", flush=True)
+            code = subprocess.call(
+                _command(setup, args.env, folder), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT
+            )
+            print(f"done {setup}: exit {code}", flush=True)
+
+    threads = [threading.Thread(target=lane) for _ in range(args.lanes)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
