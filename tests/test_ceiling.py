@@ -1,0 +1,48 @@
+"""exoped_rl.ceiling: a hindsight search per episode over per-stride offsets on a base."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import exoped_env  # noqa: F401
+from exoped_rl.ceiling import episode_returns, hindsight_search
+from policies import make_baseline
+
+KW = dict(max_episode_ticks=150)
+
+
+def test_every_env_replays_the_same_episode_and_zero_offsets_are_the_base():
+    venv = gym.make_vec(
+        "Exoped-v2", num_envs=3, vectorization_mode="vector_entry_point", decision="stride", **KW
+    )
+    base = make_baseline("gait_library", venv)
+    returns = episode_returns(venv, base, np.zeros((3, 10, 3)), seed=5, scale=1.0)
+    venv.close()
+    assert returns[0] == returns[1] == returns[2]
+    env = gym.make("Exoped-v2", decision="stride", **KW)
+    single = make_baseline("gait_library", env)
+    obs, _ = env.reset(seed=5)
+    total, done, start = 0.0, False, True
+    while not done:
+        action, _ = single.predict(obs, episode_start=np.array([start]))
+        start = False
+        obs, reward, terminated, truncated, _ = env.step(action)
+        total += reward
+        done = terminated or truncated
+    assert total == returns[0]
+
+
+def test_the_search_never_reports_less_than_its_base():
+    result = hindsight_search(
+        "Exoped-v2", 5, population=4, iterations=2, elite=2, strides=6, env_kwargs=KW
+    )
+    assert result.episodes == 8
+    assert result.best_return >= result.base_return
+    assert result.curve == sorted(result.curve)
+    assert result.best_offsets.shape == (6, 3)
+
+
+@pytest.mark.parametrize(("key", "value"), [("population", 1), ("elite", 9), ("scale", 0.0)])
+def test_bad_search_arguments_name_the_parameter(key, value):
+    with pytest.raises(ValueError, match=key):
+        hindsight_search("Exoped-v2", 0, **{"population": 8, key: value})
