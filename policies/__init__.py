@@ -90,10 +90,15 @@ def is_baseline(spec: str) -> bool:
     return spec.split(":", 1)[0] in BASELINES
 
 
+#: the text parameters: obstacle_aware's nominal baseline, a gait library's JSON file
+_TEXT_PARAMETERS = ("over", "library")
+
+
 def parse_baseline(spec: str) -> tuple[str, dict[str, Any]]:
     """Split ``"name:key=value,..."`` into the name and its numeric parameters.
 
-    Values are parsed with ``float`` (never evaluated); unknown names and parameters raise
+    Values are parsed with ``float`` (never evaluated; ``_TEXT_PARAMETERS`` stay text);
+    unknown names and parameters raise
     ``ValueError`` naming them.
     """
     name, _, rest = spec.partition(":")
@@ -110,7 +115,7 @@ def parse_baseline(spec: str) -> tuple[str, dict[str, Any]]:
             raise ValueError(
                 f"baseline {name!r} has no parameter {key!r}; it takes: {', '.join(allowed)}"
             )
-        if key == "over":  # the one text parameter: obstacle_aware's nominal baseline
+        if key in _TEXT_PARAMETERS:
             params[key] = value.strip()
             continue
         try:

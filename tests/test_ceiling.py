@@ -46,3 +46,40 @@ def test_the_search_never_reports_less_than_its_base():
 def test_bad_search_arguments_name_the_parameter(key, value):
     with pytest.raises(ValueError, match=key):
         hindsight_search("Exoped-v2", 0, **{"population": 8, key: value})
+
+
+def test_the_fine_librarys_return_for_a_command_is_the_episode_return_under_it():
+    """The return computed from a command-free episode for command v is the return of the
+    same gait in an env whose command is held at v (the same ticks; the terms summed in
+    another order: 1e-9 for returns below 1e3)."""
+    from exoped_rl.fine_library import returns_by_command
+
+    gait, v, ticks = (0.6, 0.06, 1.0), 0.2, 300
+    returns, speeds, walked = returns_by_command(1.75, [gait], [0.15, v], ticks)
+    env = gym.make(
+        "Exoped-v2",
+        pilot_height=1.75,
+        pilot_mass=24.0 * 1.75**2,
+        speed_command_range=(v, v),
+        stop_probability=0.0,
+        reset_noise_scale=0.0,
+    )
+    env.reset(seed=0)
+    action = env.unwrapped.action_map.to_action(walked[0], env.unwrapped.step_length_scale)
+    total = sum(env.step(action)[1] for _ in range(ticks))
+    assert returns[0, 1] == pytest.approx(total, abs=1e-9)
+    assert returns[0, 0] != returns[0, 1] and speeds[0] > 0.1
+
+
+def test_the_fine_library_keeps_the_best_gait_of_each_band():
+    from exoped_rl import fine_library
+
+    gaits = [(0.6, 0.06, 1.0), (0.3, 0.06, 2.0)]
+    library = fine_library.build(ticks=150, gaits=gaits)
+    assert len(library["gaits"]) == 7 and len(library["gaits"][0]) == 9
+    row = library["gaits"][0]
+    returns, _, _ = fine_library.returns_by_command(
+        sum(library["height_bands"][0]) / 2, gaits, fine_library.SPEED_CENTRES, 150
+    )
+    for j, chosen in enumerate(row):
+        assert chosen["return"] == returns[:, j].max()

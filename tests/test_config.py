@@ -156,15 +156,14 @@ def test_gradient_steps_zero_is_rejected():
 def test_schema_fields_are_constructor_arguments_of_sb3():
     """Every hyperparameter and policy key we accept is a real SB3 argument, and every
     constructor argument is accepted, set by the training code or a Python object."""
+    from sb3_contrib.crossq.policies import CrossQPolicy
+    from sb3_contrib.tqc.policies import TQCPolicy
     from stable_baselines3.common.policies import ActorCriticPolicy
     from stable_baselines3.sac.policies import SACPolicy
     from stable_baselines3.td3.policies import TD3Policy
 
     from exoped_rl.config import hyperparams as hp
     from exoped_rl.config import schema
-
-    from sb3_contrib.crossq.policies import CrossQPolicy
-    from sb3_contrib.tqc.policies import TQCPolicy
 
     for algo, policy in (
         ("ppo", ActorCriticPolicy),

@@ -1,0 +1,148 @@
+"""A finer gait library, chosen by the task's own return: what stored gaits can reach.
+
+The shipped library (``exoped_rl.gait_library``) keeps, per band of 3 heights x 3 speeds, the
+gait of a coarse grid that walks closest to the band's speed within 1.2 x the drives'
+rating. This one is finer (7 height bands, speed bands 0.025 m/s wide, a finer Ls and ts
+grid) and picks per band the gait with the highest return of ``Exoped-v2``'s reward for a
+command held at the band's middle speed: every gait of the grid walks one 20 s episode per
+height band (its middle height, body mass index 24, no start noise, no command), all side
+by side in a batched vector env, and the return for command ``v`` is computed from the same
+ticks: the tracking term of the tick's filtered walking speed against ``v`` plus the
+command-free terms (smoothness, effort, heat, overload, slip, fall). Lookup is by band, as
+the ``gait_library`` baseline does (``gait_library:library=<file>`` drives with it).
+
+    python -m exoped_rl.fine_library --out results/ceiling/fine_library.json
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from exoped_env.core import rewards
+
+HEIGHT_EDGES = tuple(np.round(np.linspace(1.55, 1.95, 8), 4).tolist())  # m, 7 bands
+SPEED_CENTRES = tuple(np.round(np.arange(0.1, 0.3001, 0.025), 4).tolist())  # m/s, 9 bands
+STEP_LENGTHS = tuple(np.round(np.arange(0.3, 0.9001, 0.05), 3).tolist())  # m, 1.75 m pilot
+CLEARANCES = (0.04, 0.06, 0.08, 0.1)  # m
+STEP_TIMES = tuple(np.round(np.arange(0.7, 2.0001, 0.1), 2).tolist()) + (2.5, 3.0, 4.0)  # s
+BMI = 24.0  # kg/m^2
+CHUNK = 128  # gaits per batch
+
+
+def returns_by_command(
+    height: float,
+    gaits: Sequence[tuple[float, float, float]],
+    commands: Sequence[float],
+    ticks: int = 1000,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """For a pilot of ``height`` (m, BMI 24), the return of each gait (rows; Ls of the
+    1.75 m pilot, scaled with height as the action range is) for each held command
+    (columns), each gait's mean walking speed (m/s) and the gaits as walked (N, 3)."""
+    from exoped_env.env import ExopedEnv
+    from exoped_env.face import keyword_defaults
+    from exoped_env.vector import ExopedVectorEnv
+
+    defaults = keyword_defaults(ExopedEnv)
+    weight, width = defaults["tracking_weight"], defaults["tracking_width"]
+    targets = np.asarray(commands, dtype=np.float64)
+    out = np.zeros((len(gaits), targets.size))
+    speeds = np.zeros(len(gaits))
+    walked = np.zeros((len(gaits), 3))
+    for start in range(0, len(gaits), CHUNK):
+        chunk = np.array(gaits[start : start + CHUNK], dtype=np.float64)
+        n = len(chunk)
+        venv = ExopedVectorEnv(
+            n,
+            pilot_height=height,
+            pilot_mass=BMI * height * height,
+            speed_command_range=None,
+            reset_noise_scale=0.0,
+            max_episode_steps=None,
+        )
+        values = chunk.copy()
+        values[:, 0] *= float(venv.core.step_length_scale[0])
+        walked[start : start + n] = values
+        actions = np.clip(venv.action_map.to_action(values, venv.core.step_length_scale), -1, 1)
+        venv.reset(seed=0)
+        alive = np.ones(n, dtype=bool)
+        total = np.zeros((n, targets.size))
+        x0 = venv.core.physics.qpos[:, venv.core.index.root_qpos[0]].copy()
+        x, length = x0.copy(), np.zeros(n)
+        for _ in range(ticks):
+            _, _, terminated, _, info = venv.step(actions)
+            free = sum(
+                v for k, v in info.items() if k.startswith("reward_") and k != "reward_progress"
+            )
+            track = weight * rewards.tracking(info["walking_speed"][:, None], targets, width)
+            total[alive] += (free[:, None] + track)[alive]
+            x = np.where(alive, info["x_position"], x)
+            length += alive
+            alive &= ~terminated
+            if not alive.any():
+                break
+        venv.close()
+        out[start : start + n] = total
+        speeds[start : start + n] = (x - x0) / (length * venv.core.dt)
+    return out, speeds, walked
+
+
+def build(
+    ticks: int = 1000, gaits: Sequence[tuple[float, float, float]] | None = None
+) -> dict[str, Any]:
+    """The finer library (the JSON layout of ``policies/data/gait_library.json``)."""
+    grid = (
+        list(itertools.product(STEP_LENGTHS, CLEARANCES, STEP_TIMES))
+        if gaits is None
+        else list(gaits)
+    )
+    half = 0.0125
+    bands = [[round(c - half, 4), round(c + half, 4)] for c in SPEED_CENTRES]
+    heights = list(zip(HEIGHT_EDGES[:-1], HEIGHT_EDGES[1:], strict=True))
+    library: dict[str, Any] = {
+        "height_bands": [list(b) for b in heights],
+        "speed_bands": bands,
+        "chosen_by": "the return of Exoped-v2's reward for a command held at the band's middle",
+        "grid": {"step_length": STEP_LENGTHS, "clearance": CLEARANCES, "step_time": STEP_TIMES},
+        "gaits": [],
+    }
+    for low, high in heights:
+        middle = 0.5 * (low + high)
+        returns, speeds, walked = returns_by_command(middle, grid, SPEED_CENTRES, ticks)
+        row = []
+        for j in range(len(SPEED_CENTRES)):
+            i = int(np.argmax(returns[:, j]))
+            ls, hs, ts = walked[i].tolist()
+            row.append(
+                {
+                    "step_length": ls,
+                    "clearance": hs,
+                    "step_time": ts,
+                    "speed": float(speeds[i]),
+                    "return": float(returns[i, j]),
+                }
+            )
+        library["gaits"].append(row)
+    return library
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", type=Path, required=True, help="JSON file")
+    parser.add_argument("--ticks", type=int, default=1000)
+    args = parser.parse_args(argv)
+    library = build(args.ticks)
+    args.out.parent.mkdir(parents=True, exist_ok=True)
+    args.out.write_text(json.dumps(library, indent=2) + "\n")
+    print(f"written: {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
