@@ -276,3 +276,22 @@ def test_a_stride_policy_evaluates_on_the_plain_env_with_its_stride_return(tmp_p
         live &= ~(terminated | truncated)
     for k, episode in enumerate(entry["episodes"]):
         assert episode["metrics"]["return"] == pytest.approx(total[k], abs=1e-9)
+
+
+def test_sb3s_vec_env_steps_strides_and_reports_the_ticks():
+    from exoped_rl.vec_env import ExopedVecEnv
+
+    venv = ExopedVecEnv("Exoped-v2", 3, {"decision": "stride", "max_episode_ticks": 120})
+    venv.seed(4)
+    venv.reset()
+    ticks = np.zeros(3)
+    dones = 0
+    for _ in range(8):
+        _, _, done, infos = venv.step(np.zeros((3, 3), dtype=np.float32))
+        ticks += [info["ticks"] for info in infos]
+        dones += int(done.sum())
+        for d, info in zip(done, infos, strict=True):
+            if d:
+                assert info["TimeLimit.truncated"] and "terminal_observation" in info
+    assert dones >= 3 and ticks.min() > 120
+    venv.close()
