@@ -5,4 +5,5 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
-exec .venv/bin/python -m pytest "$@"
+# on both cores (pytest-xdist); EXOPED_TEST_WORKERS=0 runs in this one process
+exec .venv/bin/python -m pytest -n "${EXOPED_TEST_WORKERS:-2}" "$@"
