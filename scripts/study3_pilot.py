@@ -19,13 +19,13 @@ import threading
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-SETUPS = (
-    "ppo_stride_residual",
-    "crossq_stride_residual",
+SETUPS = (  # the order they start in (two at a time)
+    "ppo_stride",
     "sac_stride_residual",
+    "ppo_stride_residual",
     "ppo_tick_residual",
     "tqc_stride_residual",
-    "ppo_stride",
+    "crossq_stride_residual",
 )
 
 
