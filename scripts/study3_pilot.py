@@ -4,9 +4,10 @@ training seed 0, two runs side by side, each stopped by its config's wall-clock 
     python scripts/study3_pilot.py --env Exoped-v2 [--out results/study3/pilot] [--lanes 2]
     python scripts/study3_pilot.py --env ExopedObstacles-v2
 
-A setup whose folder already holds a finished run (status complete) is skipped, so the
-pilot resumes where it stopped. On ExopedObstacles-v2 the env kwargs file is the obstacle
-task's and a residual's base is obstacle_aware.
+A setup whose folder already holds a finished run (status complete), or whose curve and
+status are committed in docs/study3/pilot/<env id>/<setup>/, is skipped, so the pilot
+resumes where it stopped, on this machine or another. On ExopedObstacles-v2 the env kwargs
+file is the obstacle task's and a residual's base is obstacle_aware.
 """
 
 from __future__ import annotations
@@ -29,8 +30,9 @@ SETUPS = (  # the order they start in (two at a time)
 )
 
 
-def _finished(folder: Path) -> bool:
-    for status in folder.glob("*/status.json"):
+def _finished(folder: Path, flat: bool = False) -> bool:
+    """Whether ``folder`` holds a run (or, ``flat``, a run's copied status) that completed."""
+    for status in folder.glob("status.json" if flat else "*/status.json"):
         if json.loads(status.read_text()).get("state") == "complete":
             return True
     return False
@@ -52,7 +54,12 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "study3" / "pilot")
     parser.add_argument("--lanes", type=int, default=2)
     args = parser.parse_args()
-    queue = [s for s in SETUPS if not _finished(args.out / args.env / s)]
+    committed = ROOT / "docs" / "study3" / "pilot" / args.env  # finished runs' curves
+    queue = [
+        s
+        for s in SETUPS
+        if not _finished(args.out / args.env / s) and not _finished(committed / s, flat=True)
+    ]
     lock = threading.Lock()
 
     def lane() -> None:
