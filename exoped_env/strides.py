@@ -78,7 +78,6 @@ class _Aggregator:
     Each tick adds the rows that ran (a mask) with ufuncs' ``where=``: no fancy indexing."""
 
     def __init__(self, n: int) -> None:
-        self.n = n
         self.ticks = np.zeros(n, dtype=np.int64)
         self.values: dict[str, tuple[str, np.ndarray]] = {}
 
@@ -90,7 +89,8 @@ class _Aggregator:
             rule, acc = self.values[key]
             where = rows.reshape((-1,) + (1,) * (acc.ndim - 1))
             if rule == "message":  # a physics error's message, kept once there is one
-                acc[rows & (value != "")] = value[rows & (value != "")]
+                new = rows & (value != "")
+                acc[new] = value[new]
             elif rule in ("sum", "mean"):
                 np.add(acc, value, out=acc, where=where)
             elif rule == "rms":
@@ -140,14 +140,13 @@ def run_strides(
     ``actions`` (N, 3) held, until its next stride begins, it falls or fails, or its
     episode reaches ``max_ticks`` ticks (None: no limit). ``core`` is an ``ExopedBatch``."""
     n = core.n_envs
-    live = np.asarray(live, dtype=bool).copy()
+    running = np.asarray(live, dtype=bool).copy()
     start = core.gait.stride.copy()
     obs = core.last_obs.copy()
     reward = np.zeros(n)
     terminated = np.zeros(n, dtype=bool)
     truncated = np.zeros(n, dtype=bool)
     acc = _Aggregator(n)
-    running = live.copy()
     ticks = 0
     while running.any():
         if ticks >= MAX_STRIDE_TICKS:
