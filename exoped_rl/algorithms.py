@@ -4,13 +4,11 @@ the config's hyperparameters (``exoped_rl.config.hyperparams``) and policy netwo
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any
+from typing import Any, get_args
 
 import gymnasium as gym
 import numpy as np
 import torch
-from sb3_contrib import TQC, CrossQ
-from stable_baselines3 import PPO, SAC, TD3
 from stable_baselines3.common.base_class import BaseAlgorithm
 from stable_baselines3.common.env_util import make_vec_env as sb3_make_vec_env
 from stable_baselines3.common.noise import (
@@ -27,15 +25,11 @@ from stable_baselines3.common.vec_env import (
 )
 
 from exoped_rl.config import Config, NoiseConfig, ResidualConfig, constructor_kwargs
+from exoped_rl.config.hyperparams import Algorithm, algorithm_class
 from exoped_rl.envs import make_env
 
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {
-    "ppo": PPO,
-    "sac": SAC,
-    "td3": TD3,
-    "tqc": TQC,
-    "crossq": CrossQ,
-}
+#: each learner's SB3 class, from the config's one table
+ALGORITHMS: dict[str, type[BaseAlgorithm]] = {a: algorithm_class(a) for a in get_args(Algorithm)}
 ACTIVATIONS = {
     "tanh": torch.nn.Tanh,
     "relu": torch.nn.ReLU,

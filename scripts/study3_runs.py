@@ -1,0 +1,98 @@
+"""Study 3's training runs (docs/learning_protocol.md): the chosen setup of each task, training
+seeds 0-4, two runs side by side, each stopped by its config's wall-clock limit.
+
+    python scripts/study3_runs.py --env Exoped-v2 --setup ppo_stride [--commit]
+    python scripts/study3_runs.py --env ExopedObstacles-v2 --setup sac_stride_residual
+
+Each finished run's small outputs (config, selected model and its normalisation, curve,
+status, versions) are copied into docs/study3/runs/<env id>/<setup>_s<seed>/, the folder the
+study's report reads, and with ``--commit`` committed at once, so that a study stopped with
+the session resumes from the repository on another machine: a seed whose copy is there is
+skipped. A run that did not finish is started again from its beginning (its wall-clock
+budget would not survive a resume).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import shutil
+import subprocess
+import threading
+from pathlib import Path
+
+from study3_pilot import ROOT, _command, _finished
+
+SEEDS = (0, 1, 2, 3, 4)
+#: what is kept of a run: enough to evaluate its selected model and plot its curve
+KEPT = (
+    "config.yaml",
+    "command.txt",
+    "versions.json",
+    "status.json",
+    "best.json",
+    "best_model.zip",
+    "best_model_vecnormalize.pkl",
+    "eval/curve.csv",
+    "eval/evaluations.npz",
+)
+
+
+def keep(run: Path, dest: Path) -> Path:
+    """Copy the files of ``KEPT`` that ``run`` has into ``dest``."""
+    for name in KEPT:
+        if (run / name).is_file():
+            (dest / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(run / name, dest / name)
+    return dest
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--env", required=True)
+    parser.add_argument("--setup", required=True, help="a config of configs/study3/")
+    parser.add_argument("--out", type=Path, default=ROOT / "results" / "study3" / "runs")
+    parser.add_argument("--lanes", type=int, default=2)
+    parser.add_argument("--commit", action="store_true", help="git-commit each kept run")
+    args = parser.parse_args()
+    kept = ROOT / "docs" / "study3" / "runs" / args.env
+    queue = [s for s in SEEDS if not _finished(kept / f"{args.setup}_s{s}", flat=True)]
+    lock = threading.Lock()
+
+    def lane() -> None:
+        while True:
+            with lock:
+                if not queue:
+                    return
+                seed = queue.pop(0)
+            folder = args.out / args.env / f"{args.setup}_s{seed}"
+            if folder.exists():
+                shutil.rmtree(folder)  # an unfinished run starts again
+            folder.mkdir(parents=True)
+            cmd = _command(args.setup, args.env, folder) + ["--set", f"seed={seed}"]
+            print(f"start seed {seed}", flush=True)
+            with (folder / "train.log").open("w") as log:
+                code = subprocess.call(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+            runs = [p.parent for p in folder.glob("*/status.json")]
+            state = json.loads((runs[0] / "status.json").read_text())["state"] if runs else None
+            print(f"done seed {seed}: exit {code}, {state}", flush=True)
+            if state != "complete":
+                continue
+            dest = keep(runs[0], kept / f"{args.setup}_s{seed}")
+            if args.commit:
+                with lock:  # one git index
+                    subprocess.run(["git", "add", str(dest)], cwd=ROOT, check=True)
+                    message = f"Study 3, {args.env}: {args.setup} seed {seed} (model, curve)"
+                    commit = ["git", "commit", "-q", "-m", message, "--", str(dest)]
+                    subprocess.run(commit, cwd=ROOT, check=True)  # only this run's files
+
+    threads = [threading.Thread(target=lane) for _ in range(args.lanes)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
