@@ -1,13 +1,16 @@
-# The main job: train PPO on the default task (Exoped-v2: a patient and a speed command per
-# episode) on a short budget in the batched env, evaluate it against the baselines on
-# held-out episodes and write the report (table, interquartile means, curves, plots, videos).
+# The main job: train the setup the study chose for the default task (Exoped-v2: a patient
+# and a speed command per episode): PPO deciding once per stride (configs/study3/
+# ppo_stride.yaml), on a short budget in the batched env; evaluate it against the baselines
+# on held-out episodes (the tick interface, asked once per stride) and write the report
+# (table, interquartile means, curves, plots, videos).
 #   python scripts/main_job.py --config configs/main.yaml
 train:
-  config: ppo_exoped.yaml            # relative to this file
+  config: study3/ppo_stride.yaml     # relative to this file
   overrides:
-    total_timesteps: 200000          # about 2-3 min on 2 cores
-    train.checkpoint_freq: 50000
-    train.eval_freq: 40000
+    total_timesteps: 8192            # strides: 8 rollouts of 16 envs x 64 strides
+    train.time_limit: null           # the step budget ends it, not the clock
+    train.checkpoint_freq: 4096
+    train.eval_freq: 4096
     train.eval_episodes: 10
 evaluate:
   env: null                          # the training env

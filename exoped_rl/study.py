@@ -55,40 +55,72 @@ def find_runs(folder: Path) -> dict[str, list[Path]]:
     return {env_id: [p for _, p in sorted(found)] for env_id, found in runs.items()}
 
 
-def _model_policy(run_dir: Path, env_id: str) -> tuple[Any, dict[str, Any]]:
-    """The selected model of a run and the env kwargs it was trained with."""
+def _selected(run_dir: Path, env_id: str) -> Any:
+    """The selected model of a run as a ``LoadedPolicy`` (its env kwargs, residual, interface)."""
     from exoped_rl.envs import make_env
     from exoped_rl.loading import resolve_policy
 
     probe = make_env(env_id)
     try:
-        loaded = resolve_policy(str(run_dir), probe, env_id, which="best")
+        return resolve_policy(str(run_dir), probe, env_id, which="best")
     finally:
         probe.close()
-    return loaded.policy, dict(loaded.env_kwargs or {})
+
+
+def learner_label(run_dirs: Sequence[Path]) -> str:
+    """The learner of a task's runs, as the tables name it (``PPO``, ``TQC``, ...)."""
+    from exoped_rl.config import config_from_dict, load_yaml
+
+    algos = {config_from_dict(load_yaml(d / "config.yaml")).algo for d in run_dirs}
+    if len(algos) > 1:
+        raise ValueError(f"the runs of one task use one learner, found {sorted(algos)}")
+    return algos.pop().upper() if algos else "PPO"
 
 
 def evaluate_task(
-    env_id: str, run_dirs: Sequence[Path], baselines: Sequence[str], seeds: Sequence[int]
+    env_id: str,
+    run_dirs: Sequence[Path],
+    baselines: Sequence[str],
+    seeds: Sequence[int],
+    learner: str = "PPO",
+    max_episode_steps: int | None = None,
 ) -> dict[str, list[list[EpisodeResult]]]:
-    """Episodes of every policy: ``{label: [episodes of run 0, of run 1, ...]}``."""
+    """Episodes of every policy: ``{label: [episodes of run 0, of run 1, ...]}``, ``learner``
+    the label of the runs, ``max_episode_steps`` a shorter time limit (ticks; tests). Every
+    policy drives the tick interface (``evaluate.py``'s way): a run trained per stride is
+    asked once per stride, a residual run through its base."""
+    from exoped_rl.evaluation import evaluation_env_kwargs, policy_on
     from policies import make_baseline
 
     out: dict[str, list[list[EpisodeResult]]] = {}
-    kwargs: dict[str, Any] = {}
-    if run_dirs:
+    loaded = [_selected(d, env_id) for d in run_dirs]
+    kwargs, _ = evaluation_env_kwargs(loaded, None)
+    if loaded:
         per_run = []
-        for run_dir in run_dirs:
-            policy, kwargs = _model_policy(run_dir, env_id)
-            per_run.append(run_episodes(env_id, kwargs, policy, seeds))
+        for run_dir, p in zip(run_dirs, loaded, strict=True):
+            per_run.append(
+                run_episodes(
+                    env_id,
+                    kwargs,
+                    None,
+                    seeds,
+                    max_episode_steps=max_episode_steps,
+                    make_policy=lambda venv, p=p: policy_on(p, p.policy, venv),
+                )
+            )
             print(f"  {run_dir.name}: {np.mean([r.metrics['return'] for r in per_run[-1]]):.1f}")
-        out["PPO"] = per_run
+        out[learner] = per_run
     # the baselines drive the task the runs were trained on, through the env's own interface:
     # how often a learner's action is taken (parameter_updates) is the learner's setting
     base_kwargs = {k: v for k, v in kwargs.items() if k != "parameter_updates"}
     for spec in baselines:
         episodes = run_episodes(
-            env_id, base_kwargs, None, seeds, make_policy=lambda v, s=spec: make_baseline(s, v)
+            env_id,
+            base_kwargs,
+            None,
+            seeds,
+            max_episode_steps=max_episode_steps,
+            make_policy=lambda v, s=spec: make_baseline(s, v),
         )
         out[spec] = [episodes]
         print(f"  {spec}: {np.mean([r.metrics['return'] for r in episodes]):.1f}")
@@ -193,13 +225,15 @@ def results_table(env_id: str, stats: Mapping[str, Mapping[str, Any]], learner: 
     return "\n".join(lines)
 
 
-def runs_table(run_dirs: Sequence[Path], stats: Mapping[str, Mapping[str, Any]]) -> str:
+def runs_table(
+    run_dirs: Sequence[Path], stats: Mapping[str, Mapping[str, Any]], learner: str = "PPO"
+) -> str:
     """Markdown table of the runs: the selected model and its test mean return."""
     lines = [
         "| run | selected at step | validation return | test mean return |",
         "|---|---|---|---|",
     ]
-    test = stats.get("PPO", {}).get("runs", [])
+    test = stats.get(learner, {}).get("runs", [])
     for j, run_dir in enumerate(run_dirs):
         best = json.loads((run_dir / "best.json").read_text())
         score = f"{test[j]:.1f}" if j < len(test) else "-"
@@ -220,9 +254,11 @@ def read_curve(run_dir: Path) -> np.ndarray:
     return curve
 
 
-def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path) -> Path:
+def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path, learner: str = "PPO") -> Path:
     """Validation return against env steps and wall-clock minutes, a line per seed."""
     import matplotlib
+
+    from exoped_rl.config import config_from_dict, load_yaml
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -232,16 +268,18 @@ def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path) -> Path:
         curve = read_curve(run_dir)
         if curve.size == 0:
             continue
-        label = run_dir.name.split("_")[2]  # s<seed>
-        axes[0].plot(curve[:, 0] / 1e6, curve[:, 2], marker=".", label=label)
+        config = config_from_dict(load_yaml(run_dir / "config.yaml"))
+        label = f"s{config.seed}"
+        axes[0].plot(curve[:, 0], curve[:, 2], marker=".", label=label)
         axes[1].plot(curve[:, 1] / 60.0, curve[:, 2], marker=".", label=label)
-    axes[0].set_xlabel("env steps (millions)")
+        unit = "strides" if config.env.kwargs.get("decision") == "stride" else "ticks"
+    axes[0].set_xlabel(f"env steps ({unit})")
     axes[1].set_xlabel("wall-clock time (min)")
     axes[0].set_ylabel("mean validation return (10 episodes)")
     axes[0].legend(title="training seed", fontsize=8)
     for ax in axes:
         ax.grid(alpha=0.3)
-    fig.suptitle(f"{env_id}: PPO learning curves")
+    fig.suptitle(f"{env_id}: {learner} learning curves")
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=110)
@@ -255,9 +293,11 @@ def run_study(
     episodes: int = N_TEST,
     seed: int = TEST_SEED,
     env_ids: Sequence[str] | None = None,
+    extra_baselines: Sequence[str] = (),
 ) -> dict[str, Any]:
-    """Evaluate every task found in ``runs_folder``; write ``study.json``, ``results.md``,
-    the curves into ``out``; return the statistics."""
+    """Evaluate every task found in ``runs_folder`` against its ``BASELINES`` and
+    ``extra_baselines``; write ``study.json``, ``results.md``, the curves into ``out``;
+    return the statistics."""
     out.mkdir(parents=True, exist_ok=True)
     seeds = [seed + i for i in range(episodes)]
     report: dict[str, Any] = {"test_seeds": [seeds[0], seeds[-1]], "tasks": {}}
@@ -266,12 +306,15 @@ def run_study(
         if env_ids and env_id not in env_ids:
             continue
         print(f"{env_id}: {len(run_dirs)} runs")
-        episodes_by_policy = evaluate_task(env_id, run_dirs, BASELINES.get(env_id, ()), seeds)
-        stats = statistics(episodes_by_policy)
-        curve = plot_curves(env_id, run_dirs, out / f"curves_{env_id}.png")
+        learner = learner_label(run_dirs)
+        baselines = (*BASELINES.get(env_id, ()), *extra_baselines)
+        episodes_by_policy = evaluate_task(env_id, run_dirs, baselines, seeds, learner)
+        stats = statistics(episodes_by_policy, learner)
+        curve = plot_curves(env_id, run_dirs, out / f"curves_{env_id}.png", learner)
         curves = {d.name: read_curve(d).tolist() for d in run_dirs}
         report["tasks"][env_id] = {
             "runs": [str(d) for d in run_dirs],
+            "learner": learner,
             "statistics": stats,
             "curves": curves,
             "episodes": {
@@ -279,7 +322,8 @@ def run_study(
                 for label, runs in episodes_by_policy.items()
             },
         }
-        lines += [f"## {env_id}", "", results_table(env_id, stats), "", runs_table(run_dirs, stats)]
+        table, runs = results_table(env_id, stats, learner), runs_table(run_dirs, stats, learner)
+        lines += [f"## {env_id}", "", table, "", runs]
         lines += ["", f"![learning curves of {env_id}]({curve.name})", ""]
     (out / "study.json").write_text(json.dumps(report, indent=1) + "\n")
     (out / "results.md").write_text("\n".join(lines))
@@ -293,8 +337,11 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=N_TEST, help="test episodes")
     parser.add_argument("--seed", type=int, default=TEST_SEED, help="seed of test episode 0")
     parser.add_argument("--env", action="append", help="only this task (repeatable)")
+    parser.add_argument(
+        "--baseline", action="append", default=[], help="another baseline (repeatable)"
+    )
     args = parser.parse_args(argv)
-    run_study(args.runs, args.out, args.episodes, args.seed, args.env)
+    run_study(args.runs, args.out, args.episodes, args.seed, args.env, args.baseline)
     print((args.out / "results.md").read_text())
     return 0
 

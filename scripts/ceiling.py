@@ -49,7 +49,7 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--episodes", type=int, default=20)
     parser.add_argument("--out", type=Path, default=Path("docs/ceiling"))
     parser.add_argument("--population", type=int, default=64)
-    parser.add_argument("--iterations", type=int, default=8)
+    parser.add_argument("--iterations", type=int, default=4)
     parser.add_argument("--elite", type=int, default=8)
     parser.add_argument("--max-episode-ticks", type=int, default=None, help="shorter episodes")
     args = parser.parse_args(argv)

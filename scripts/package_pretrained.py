@@ -1,6 +1,6 @@
 """Ship the learning study's pretrained policy of each task into ``policies/pretrained/``.
 
-    python scripts/package_pretrained.py --runs results/study/runs [--study results/study/report]
+    python scripts/package_pretrained.py --runs docs/study3/runs/Exoped-v2 [--study docs/study3/report]
 
 Per env id, the run whose best validation return (``best.json``) is the highest (the rule of
 ``docs/learning_protocol.md``); its selected model, normalisation statistics and config go to
@@ -60,7 +60,8 @@ def main() -> int:
         if env_id in tasks:
             task = tasks[env_id]
             index = [Path(r).name for r in task["runs"]].index(run_dir.name)
-            returns = [e["metrics"]["return"] for e in task["episodes"]["PPO"][index]]
+            learner = task.get("learner", "PPO")
+            returns = [e["metrics"]["return"] for e in task["episodes"][learner][index]]
             provenance["test_mean_return"] = sum(returns) / len(returns)
             provenance["test_seeds"] = test_seeds
         (folder / "provenance.json").write_text(json.dumps(provenance, indent=1) + "\n")

@@ -1,6 +1,7 @@
 """Every shipped config (and shipped run folder config) resolves to the SB3 constructor
 kwargs, env kwargs and training settings it had under the dataclass schema that the
-pydantic models replaced: the literals below were computed with that schema."""
+pydantic models replaced: the literals below were computed with that schema (main.yaml's since
+it names the study's chosen setup)."""
 
 from __future__ import annotations
 
@@ -40,7 +41,7 @@ _PPO_COMMON = {
     "target_kl": None,
     "stats_window_size": 100,
 }
-_PPO_GSDE = {  # ppo_exoped, ppo_obstacles, main
+_PPO_GSDE = {  # ppo_exoped, ppo_obstacles
     **_PPO_COMMON,
     "learning_rate": 0.0001,
     "n_steps": 256,
@@ -66,6 +67,20 @@ _PPO_RESIDUAL = {  # the three residual configs
         "net_arch": {"pi": [128, 128], "vf": [128, 128]},
         "activation_fn": "Tanh",
         "log_std_init": -1.5,
+    },
+}
+_PPO_STRIDE = {  # main: one decision per stride, gamma per stride
+    **_PPO_COMMON,
+    "learning_rate": 0.0003,
+    "n_steps": 64,
+    "batch_size": 256,
+    "gamma": 0.95,
+    "use_sde": False,
+    "sde_sample_freq": -1,
+    "policy_kwargs": {
+        "net_arch": {"pi": [128, 128], "vf": [128, 128]},
+        "activation_fn": "Tanh",
+        "log_std_init": -1.0,
     },
 }
 _OFF_POLICY = {
@@ -127,14 +142,15 @@ _TRAIN_OFF_POLICY |= {"eval_episodes": 3, **_TRAIN}
 
 #: config file -> (algo, seed, total_timesteps, kwargs, env, normalize, train)
 EXPECTED: dict[str, tuple[str, int, int, dict, dict, dict, dict]] = {
-    "main.yaml": (
+    "main.yaml": (  # the study's chosen setup for Exoped-v2 (configs/study3/ppo_stride.yaml)
         "ppo",
         0,
-        200000,
-        _PPO_GSDE,
-        _LEVEL,
-        {**_NORMALIZE},
-        {**_TRAIN_STUDY, "checkpoint_freq": 50000, "eval_freq": 40000, "eval_episodes": 10},
+        8192,
+        _PPO_STRIDE,
+        {**_LEVEL, "differ": {"decision": "stride"}},
+        _NORMALIZE,
+        {**_TRAIN, "checkpoint_freq": 4096, "keep_checkpoints": 2, "eval_freq": 4096}
+        | {"eval_episodes": 10, "eval_at_start": True, "progress_bar": False},
     ),
     "ppo_exoped.yaml": ("ppo", 0, 1000000, _PPO_GSDE, _LEVEL, _NORMALIZE, _TRAIN_STUDY),
     "ppo_exoped_residual.yaml": (

@@ -23,11 +23,12 @@ def test_main_yaml_loads_to_its_values():
     job = load_job(MAIN)
     assert job == JobConfig(
         train=JobTrain(
-            config="ppo_exoped.yaml",
+            config="study3/ppo_stride.yaml",
             overrides={
-                "total_timesteps": 200000,
-                "train.checkpoint_freq": 50000,
-                "train.eval_freq": 40000,
+                "total_timesteps": 8192,
+                "train.time_limit": None,
+                "train.checkpoint_freq": 4096,
+                "train.eval_freq": 4096,
                 "train.eval_episodes": 10,
             },
         ),
@@ -50,9 +51,10 @@ def test_main_yaml_overrides_reach_the_training_config():
     config = load_config(
         MAIN.parent / job.train.config, settings=job.train.overrides, check_env=False
     )
-    assert (config.total_timesteps, config.env.id) == (200000, "Exoped-v2")
+    assert (config.total_timesteps, config.env.id) == (8192, "Exoped-v2")
+    assert config.env.kwargs["decision"] == "stride"
     t = config.train
-    assert (t.checkpoint_freq, t.eval_freq, t.eval_episodes) == (50000, 40000, 10)
+    assert (t.checkpoint_freq, t.eval_freq, t.eval_episodes, t.time_limit) == (4096, 4096, 10, None)
 
 
 def test_sections_default_and_are_frozen(tmp_path):
