@@ -15,6 +15,7 @@ budget would not survive a resume).
 from __future__ import annotations
 
 import argparse
+import fcntl
 import json
 import shutil
 import subprocess
@@ -45,6 +46,25 @@ def keep(run: Path, dest: Path) -> Path:
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(run / name, dest / name)
     return dest
+
+
+def commit(path: Path, message: str) -> None:
+    """Commit ``path`` alone, holding a lock that the lanes of every task share (one git
+    index); a failure is printed, not raised: the run is kept, the lane goes on."""
+    lock_file = ROOT / "results" / "study3" / "git.lock"
+    lock_file.parent.mkdir(parents=True, exist_ok=True)
+    with lock_file.open("w") as held:
+        fcntl.flock(held, fcntl.LOCK_EX)
+        add = subprocess.run(["git", "add", str(path)], cwd=ROOT)
+        done = (
+            add.returncode == 0
+            and (
+                subprocess.run(["git", "commit", "-q", "-m", message, "--", str(path)], cwd=ROOT)
+            ).returncode
+            == 0
+        )
+    if not done:
+        print(f"could not commit {path}: commit it by hand", flush=True)
 
 
 def main() -> int:
@@ -80,11 +100,7 @@ def main() -> int:
                 continue
             dest = keep(runs[0], kept / f"{args.setup}_s{seed}")
             if args.commit:
-                with lock:  # one git index
-                    subprocess.run(["git", "add", str(dest)], cwd=ROOT, check=True)
-                    message = f"Study 3, {args.env}: {args.setup} seed {seed} (model, curve)"
-                    commit = ["git", "commit", "-q", "-m", message, "--", str(dest)]
-                    subprocess.run(commit, cwd=ROOT, check=True)  # only this run's files
+                commit(dest, f"Study 3, {args.env}: {args.setup} seed {seed} (model, curve)")
 
     threads = [threading.Thread(target=lane) for _ in range(args.lanes)]
     for t in threads:
