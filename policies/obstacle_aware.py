@@ -35,7 +35,8 @@ class ObstacleAwareGait(StrideHeld):
 
     The nominal gait of each stride is that of the baseline ``over`` (``"gait_library"``,
     ``"scaling"``: the observed pilot and command; ``"constant"``: ``step_length``,
-    ``clearance``, ``step_time``), chosen at the stride's start.
+    ``clearance``, ``step_time``), chosen at the stride's start; ``library`` names another
+    gait library file for ``over="gait_library"`` (as ``gait_library:library=...``).
 
     At the first tick of each stride (the swing leg in the observation changed, or an episode
     started) it works in the frame of the stance foot: the swing ankle starts at ``s0``, each
@@ -87,6 +88,7 @@ class ObstacleAwareGait(StrideHeld):
         gap_unit: float = 0.02,
         n_candidates: int = 81,
         over: str = "gait_library",
+        library: str | None = None,
     ) -> None:
         super().__init__(context)
         if context.obstacle_depth is None:
@@ -94,8 +96,13 @@ class ObstacleAwareGait(StrideHeld):
         inner = {"gait_library": GaitLibrary, "scaling": ScalingRule, "constant": None}
         if over not in inner:
             raise ValueError(f"over must be one of {sorted(inner)}, got {over!r}")
+        if library is not None and over != "gait_library":
+            raise ValueError(f"library applies to over='gait_library', not over={over!r}")
         self.over = over
-        self._inner = None if inner[over] is None else inner[over](context)
+        if over == "gait_library":
+            self._inner = GaitLibrary(context, library=library)
+        else:
+            self._inner = None if inner[over] is None else inner[over](context)
         nominal = GaitParams(step_length, clearance, step_time)
         check_in_map(nominal, self.action_map)
         check_in_map(GaitParams(step_length, clearance, crossing_step_time), self.action_map)

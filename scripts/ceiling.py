@@ -1,5 +1,6 @@
 """The ceiling of a task on the test seeds' first episodes: the shipped gait library, a finer
-library chosen by the task's return (level ground), and a hindsight search per episode.
+library chosen by the task's return (level ground; on the obstacle task obstacle_aware walks
+over it), and a hindsight search per episode.
 
     python scripts/ceiling.py --env Exoped-v2 [--episodes 20] [--out docs/ceiling]
     python scripts/ceiling.py --env ExopedObstacles-v2 --base obstacle_aware
@@ -8,6 +9,12 @@ Writes into --out: ``fine_library.json`` (built once, level ground), ``<env>_bas
 (return per episode of each stored-gait policy) and ``<env>_hindsight.csv`` (one row per
 episode as its search ends: the base's return, the best found, the episodes simulated).
 Rows already there are kept and their episodes skipped, so a stopped run resumes.
+
+    python scripts/ceiling.py --env Exoped-v2 --table docs/study3/report/study.json
+
+prints the side-by-side table (mean return over the searched episodes): the stored-gait
+policies, the hindsight search, and the study's learner on the same episodes (the mean of
+its runs, and its best run).
 """
 
 from __future__ import annotations
@@ -18,6 +25,8 @@ import json
 import sys
 import time
 from pathlib import Path
+
+import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -42,6 +51,42 @@ def _append(path: Path, row: dict) -> None:
         writer.writerow(row)
 
 
+def table(env_id: str, out: Path, study: Path) -> str:
+    """The markdown table of ``env_id``'s ceiling beside the study's learner (see above)."""
+    searched = {int(r["seed"]): r for r in _rows(out / f"{env_id}_hindsight.csv")}
+    seeds = sorted(searched)
+    if not seeds:
+        raise SystemExit(f"no hindsight rows for {env_id} in {out}")
+    by_policy: dict[str, dict[int, float]] = {}
+    for r in _rows(out / f"{env_id}_baselines.csv"):
+        by_policy.setdefault(r["policy"], {})[int(r["seed"])] = float(r["return"])
+    rows = [(p, [v[s] for s in seeds]) for p, v in by_policy.items() if set(seeds) <= set(v)]
+    rows.append(
+        ("hindsight search (best per episode)", [float(searched[s]["best_return"]) for s in seeds])
+    )
+    task = json.loads(study.read_text())["tasks"].get(env_id)
+    if task is not None:
+        learner = task.get("learner", "PPO")
+        per_run = []
+        for run in task["episodes"][learner]:
+            returns = {e["seed"]: e["metrics"]["return"] for e in run}
+            per_run.append([returns[s] for s in seeds])
+        runs = np.array(per_run)
+        rows.append((f"{learner}, mean of {len(runs)} runs", runs.mean(axis=0).tolist()))
+        best = int(np.argmax(runs.mean(axis=1)))
+        rows.append((f"{learner}, best run on these episodes", runs[best].tolist()))
+    lines = [
+        f"{env_id}, test episodes {seeds[0]}-{seeds[-1]} ({len(seeds)}):",
+        "",
+        "| policy | mean return | min | max |",
+        "|---|---|---|---|",
+    ]
+    for label, values in rows:
+        v = np.array(values)
+        lines.append(f"| {label} | {v.mean():.1f} | {v.min():.1f} | {v.max():.1f} |")
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True)
@@ -52,20 +97,24 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--iterations", type=int, default=4)
     parser.add_argument("--elite", type=int, default=8)
     parser.add_argument("--max-episode-ticks", type=int, default=None, help="shorter episodes")
+    parser.add_argument("--table", type=Path, help="a study.json: print the table, run nothing")
     args = parser.parse_args(argv)
+    if args.table is not None:
+        print(table(args.env, args.out, args.table))
+        return 0
     args.out.mkdir(parents=True, exist_ok=True)
     seeds = [TEST_SEED + i for i in range(args.episodes)]
     kwargs = {} if args.max_episode_ticks is None else {"max_episode_ticks": args.max_episode_ticks}
     ticks = args.max_episode_ticks
 
     policies = [args.base]
-    if not args.env.startswith("ExopedObstacles"):
-        library = args.out / "fine_library.json"
-        if not library.is_file():
-            started = time.perf_counter()
-            library.write_text(json.dumps(fine_library.build(), indent=2) + "\n")
-            print(f"fine library built in {time.perf_counter() - started:.0f} s", flush=True)
-        policies.append(f"gait_library:library={library}")
+    library = args.out / "fine_library.json"
+    if not library.is_file():
+        started = time.perf_counter()
+        library.write_text(json.dumps(fine_library.build(), indent=2) + "\n")
+        print(f"fine library built in {time.perf_counter() - started:.0f} s", flush=True)
+    obstacles = args.env.startswith("ExopedObstacles")  # obstacle_aware over the finer library
+    policies.append(f"{'obstacle_aware' if obstacles else 'gait_library'}:library={library}")
     baselines = args.out / f"{args.env}_baselines.csv"
     done = {(r["policy"], int(r["seed"])) for r in _rows(baselines)}
     for spec in policies:

@@ -83,3 +83,22 @@ def test_the_fine_library_keeps_the_best_gait_of_each_band():
     )
     for j, chosen in enumerate(row):
         assert chosen["return"] == returns[:, j].max()
+
+
+def test_obstacle_aware_walks_over_another_library_file(tmp_path):
+    """``obstacle_aware:library=FILE`` takes its nominal gaits from FILE (the finer library
+    on the obstacle task); ``library`` with another ``over`` is refused, naming both."""
+    import json
+
+    from exoped_rl import fine_library
+
+    path = tmp_path / "library.json"
+    path.write_text(json.dumps(fine_library.build(ticks=60, gaits=[(0.5, 0.06, 1.2)])))
+    env = gym.make("ExopedObstacles-v2")
+    aware = make_baseline(f"obstacle_aware:library={path}", env)
+    from policies.baselines import load_gait_library
+
+    assert aware._inner.gaits.shape == (7, 9, 3)  # the finer library's bands, not the shipped 3 x 3
+    np.testing.assert_array_equal(aware._inner.gaits, load_gait_library(str(path)).gaits)
+    with pytest.raises(ValueError, match=r"library applies to over='gait_library'.*scaling"):
+        make_baseline(f"obstacle_aware:over=scaling,library={path}", env)
