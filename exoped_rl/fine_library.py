@@ -9,7 +9,10 @@ height band (its middle height, body mass index 24, no start noise, no command),
 by side in a batched vector env, and the return for command ``v`` is computed from the same
 ticks: the tracking term of the tick's filtered walking speed against ``v`` plus the
 command-free terms (smoothness, effort, heat, overload, slip, fall). Lookup is by band, as
-the ``gait_library`` baseline does (``gait_library:library=<file>`` drives with it).
+the ``gait_library`` baseline does (``gait_library:library=<file>`` drives with it). Its first
+band is a stop (0 m/s, the command of a stop): its gait is chosen by return like the others,
+so this library never takes the shipped library's stand (Ls 0), which it otherwise would
+below its slowest band.
 
     python -m exoped_rl.fine_library --out results/ceiling/fine_library.json
 """
@@ -28,7 +31,8 @@ import numpy as np
 from exoped_env.core import rewards
 
 HEIGHT_EDGES = tuple(np.round(np.linspace(1.55, 1.95, 8), 4).tolist())  # m, 7 bands
-SPEED_CENTRES = tuple(np.round(np.arange(0.1, 0.3001, 0.025), 4).tolist())  # m/s, 9 bands
+#: m/s: a stop, then 9 bands 0.025 m/s wide over the commands' range
+SPEED_CENTRES = (0.0, *np.round(np.arange(0.1, 0.3001, 0.025), 4).tolist())
 STEP_LENGTHS = tuple(np.round(np.arange(0.3, 0.9001, 0.05), 3).tolist())  # m, 1.75 m pilot
 CLEARANCES = (0.04, 0.06, 0.08, 0.1)  # m
 STEP_TIMES = tuple(np.round(np.arange(0.7, 2.0001, 0.1), 2).tolist()) + (2.5, 3.0, 4.0)  # s

@@ -76,7 +76,7 @@ def test_the_fine_library_keeps_the_best_gait_of_each_band():
 
     gaits = [(0.6, 0.06, 1.0), (0.3, 0.06, 2.0)]
     library = fine_library.build(ticks=150, gaits=gaits)
-    assert len(library["gaits"]) == 7 and len(library["gaits"][0]) == 9
+    assert len(library["gaits"]) == 7 and len(library["gaits"][0]) == 10  # a stop, 9 speeds
     row = library["gaits"][0]
     returns, _, _ = fine_library.returns_by_command(
         sum(library["height_bands"][0]) / 2, gaits, fine_library.SPEED_CENTRES, 150
@@ -98,7 +98,7 @@ def test_obstacle_aware_walks_over_another_library_file(tmp_path):
     aware = make_baseline(f"obstacle_aware:library={path}", env)
     from policies.baselines import load_gait_library
 
-    assert aware._inner.gaits.shape == (7, 9, 3)  # the finer library's bands, not the shipped 3 x 3
+    assert aware._inner.gaits.shape == (7, 10, 3)  # the finer library, not the shipped 3 x 3
     np.testing.assert_array_equal(aware._inner.gaits, load_gait_library(str(path)).gaits)
     with pytest.raises(ValueError, match=r"library applies to over='gait_library'.*scaling"):
         make_baseline(f"obstacle_aware:over=scaling,library={path}", env)
