@@ -45,6 +45,9 @@ def keep(run: Path, dest: Path) -> Path:
         if (run / name).is_file():
             (dest / name).parent.mkdir(parents=True, exist_ok=True)
             shutil.copy2(run / name, dest / name)
+    command = dest / "command.txt"
+    if command.is_file():  # paths relative to the checkout, not this machine's
+        command.write_text(command.read_text().replace(f"{ROOT}/", ""))
     return dest
 
 
