@@ -1,6 +1,6 @@
 """Ship the learning study's pretrained policy of each task into ``policies/pretrained/``.
 
-    python scripts/package_pretrained.py --runs docs/study3/runs/Exoped-v2 [--study docs/study3/report]
+    python scripts/package_pretrained.py --runs docs/study3/runs/<env id> [--study REPORT]
 
 Per env id, the run whose best validation return (``best.json``) is the highest (the rule of
 ``docs/learning_protocol.md``); its selected model, normalisation statistics and config go to

@@ -1,7 +1,7 @@
 """Mean over episodes of each reward term's episode sum, for policies on seeded episodes.
 
     python scripts/reward_terms.py --env Exoped-v2 --seed 5000000 --episodes 32 \
-        gait_library zero pretrained:Exoped-v1 runs/<run>/checkpoints/step_000000300000/model.zip
+        gait_library zero pretrained:Exoped-v2 runs/<run>/checkpoints/step_000000300000/model.zip
 
 Shows where returns differ (tracking against overload, heat, effort...). Each episode i is
 one env of a batch reset with seed + i, as in ``exoped_rl.episodes.run_episodes``. ``zero``

@@ -23,7 +23,6 @@ from exoped_rl.config import (
     with_env_kwargs,
 )
 from exoped_rl.job import load_job
-from exoped_rl.loading import SUCCESSORS
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"
@@ -203,11 +202,8 @@ EXPECTED: dict[str, tuple[str, int, int, dict, dict, dict, dict]] = {
     ),
     "td3_exoped.yaml": ("td3", 0, 500000, _TD3, _OFF_POLICY_ENV, _NORMALIZE_OBS, _TRAIN_OFF_POLICY),
 }
-#: shipped run folders (written by the dataclass schema) -> the config they were trained with
-RUN_FOLDERS = {
-    "policies/pretrained/Exoped-v1/config.yaml": ("ppo_exoped.yaml", 4),
-    "policies/pretrained/ExopedObstacles-v1/config.yaml": ("ppo_obstacles.yaml", 2),
-}
+#: the pretrained policies: study 3's selected runs (docs/study3/runs/<env id>/<run>/)
+PRETRAINED = ("Exoped-v2", "ExopedObstacles-v2")
 
 
 # --- comparison ------------------------------------------------------------------------------
@@ -289,16 +285,20 @@ def test_the_written_run_config_reloads_to_the_same_run(name, tmp_path):
     assert resolved(again) == resolved(config)
 
 
-@pytest.mark.parametrize("path", sorted(RUN_FOLDERS))
-def test_shipped_run_folder_configs_load_as_trained(path):
-    source, seed = RUN_FOLDERS[path]
-    config = config_from_dict(load_yaml(ROOT / path))
-    # trained on a retired id: its keywords are checked against the id's successor
-    successor = config.env.model_copy(update={"id": SUCCESSORS[config.env.id]})
-    config = with_env_kwargs(config.model_copy(update={"env": successor}))
-    algo, _, total, kwargs, env, normalize, train = EXPECTED[source]
-    # the run folder lists the env's keywords of then: all but render_mode and those added
-    # since (parameter_updates, arm_damping, decision, max_episode_ticks)
-    env = {**env, "n_kwargs": env["n_kwargs"] - 5}
-    train = {**train, "progress_bar": False, "eval_episodes": 10}  # validated on 10 then
-    _check(config, (algo, seed, total, kwargs, env, normalize, train))
+@pytest.mark.parametrize("env_id", PRETRAINED)
+def test_each_pretrained_policy_is_a_study_run_of_a_shipped_config(env_id):
+    """``policies/pretrained/<id>/`` holds the config of the study run its provenance names,
+    and that config is the shipped study config with the settings of the run's command."""
+    import json
+    import shlex
+
+    folder = ROOT / "policies" / "pretrained" / env_id
+    provenance = json.loads((folder / "provenance.json").read_text())
+    run = ROOT / "docs" / "study3" / "runs" / env_id / provenance["run"]
+    assert (folder / "config.yaml").read_bytes() == (run / "config.yaml").read_bytes()
+    assert (folder / "model.zip").read_bytes() == (run / "best_model.zip").read_bytes()
+    words = shlex.split((run / "command.txt").read_text())
+    source = ROOT / words[words.index("--config") + 1]
+    overrides = [words[i + 1] for i, w in enumerate(words) if w == "--set"]
+    shipped = with_env_kwargs(config_from_dict(load_yaml(folder / "config.yaml")))
+    assert resolved(shipped) == resolved(load_config(source, overrides))

@@ -103,21 +103,26 @@ def test_the_study_evaluates_a_stride_residual_run_as_evaluate_does(tmp_path):
     assert len(found["gait_library"][0]) == 2
 
 
-@pytest.mark.parametrize(
-    "name, env_id", [("Exoped-v1", "Exoped-v2"), ("ExopedObstacles-v1", "ExopedObstacles-v2")]
-)
-def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(name, env_id):
-    # trained on the retired v1 ids: evaluated on their successors, and said so
+@pytest.mark.parametrize("env_id", ["Exoped-v2", "ExopedObstacles-v2"])
+def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(env_id):
+    """Study 3's selected run of each task, trained per stride: by name on the plain env,
+    asked once per stride (``policy_on``), its actions in the env's action space."""
+    from exoped_rl.evaluation import policy_on
+    from exoped_rl.stride_policy import PerStride
+
     env = gym.make(env_id)
-    loaded = resolve_policy(f"pretrained:{name}", env, env_id)
-    assert loaded.label == f"pretrained:{name}" and loaded.kind == "model"
-    assert f"trained on {name}, evaluated on its successor {env_id}" in loaded.notes
-    provenance = json.loads((exoped_env_pretrained() / name / "provenance.json").read_text())
-    assert provenance["env_id"] == name and provenance["versions"]
+    loaded = resolve_policy(f"pretrained:{env_id}", env, env_id)
+    assert loaded.label == f"pretrained:{env_id}" and loaded.kind == "model"
+    provenance = json.loads((exoped_env_pretrained() / env_id / "provenance.json").read_text())
+    assert provenance["env_id"] == env_id and provenance["versions"]
+    policy = policy_on(loaded, loaded.policy, env)
+    assert isinstance(policy, PerStride)
     obs, _ = env.reset(seed=2_000_000)
-    action, _ = loaded.policy.predict(obs, deterministic=True)
-    assert env.action_space.contains(np.asarray(action, dtype=np.float32))
-    with pytest.raises(EvaluationError, match="pretrained:Exoped-v1"):
+    for _ in range(3):
+        action, _ = policy.predict(obs, deterministic=True)
+        assert env.action_space.contains(np.asarray(action, dtype=np.float32))
+        obs, *_ = env.step(action)
+    with pytest.raises(EvaluationError, match="pretrained:Exoped-v2"):
         resolve_policy("pretrained:Nope-v0", env, env_id)
 
 

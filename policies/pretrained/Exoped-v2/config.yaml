@@ -1,12 +1,14 @@
 algo: ppo
-total_timesteps: 1000000
-seed: 4
+total_timesteps: 2000000
+seed: 0
 env:
-  id: Exoped-v1
+  id: Exoped-v2
   kwargs_file: null
   kwargs:
     width: 480
     height: 480
+    decision: stride
+    max_episode_ticks: null
     pilot_height: null
     pilot_mass: null
     pilot_height_range: [1.55, 1.95]
@@ -18,6 +20,7 @@ env:
     step_time_range: [0.7, 4.0]
     peak_mode: exact
     min_remaining: 0.2
+    parameter_updates: tick
     kp: 4000.0
     ki: 4000.0
     kd: 400.0
@@ -27,6 +30,7 @@ env:
     ankle_damping: 10.0
     torso_support: true
     arm_support: 0.15
+    arm_damping: 20.0
     support_stiffness: 3000.0
     support_damping: 300.0
     friction: 1.0
@@ -57,13 +61,13 @@ policy:
     pi: [128, 128]
     vf: [128, 128]
   activation_fn: tanh
-  log_std_init: -3.5
+  log_std_init: -1.0
   ortho_init: null
   n_critics: null
-hyperparams: {learning_rate: 0.0001, lr_schedule: constant, n_steps: 256, batch_size: 1024,
-  n_epochs: 10, gamma: 0.995, gae_lambda: 0.95, clip_range: 0.2, clip_range_vf: null,
-  normalize_advantage: true, ent_coef: 0.0, vf_coef: 0.5, max_grad_norm: 0.5, use_sde: true,
-  sde_sample_freq: 50, target_kl: null, stats_window_size: 100}
-train: {checkpoint_freq: 200000, keep_checkpoints: 3, eval_freq: 100000, eval_episodes: 10,
-  eval_seed: 1000000, progress_bar: false, device: cpu, torch_threads: 1, log_interval: 1,
-  verbose: 1}
+hyperparams: {lr_schedule: constant, learning_rate: 0.0003, n_steps: 64, batch_size: 256,
+  n_epochs: 10, gamma: 0.95, gae_lambda: 0.95, clip_range: 0.2, clip_range_vf: null,
+  normalize_advantage: true, ent_coef: 0.0, vf_coef: 0.5, max_grad_norm: 0.5, use_sde: false,
+  sde_sample_freq: -1, rollout_buffer_kwargs: null, target_kl: null, stats_window_size: 100}
+train: {checkpoint_freq: 4096, keep_checkpoints: 2, eval_freq: 4096, eval_episodes: 10,
+  eval_seed: 1000000, eval_at_start: true, time_limit: 900.0, progress_bar: false,
+  device: cpu, torch_threads: 1, log_interval: 1, verbose: 1}

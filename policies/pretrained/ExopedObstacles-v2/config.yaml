@@ -1,8 +1,8 @@
-algo: ppo
-total_timesteps: 1000000
-seed: 2
+algo: tqc
+total_timesteps: 2000000
+seed: 4
 env:
-  id: ExopedObstacles-v1
+  id: ExopedObstacles-v2
   kwargs_file: null
   kwargs:
     step_length_range: [0.0, 1.0]
@@ -15,6 +15,8 @@ env:
     trip_penalty: 5.0
     width: 480
     height: 480
+    decision: stride
+    max_episode_ticks: null
     pilot_height: null
     pilot_mass: null
     pilot_height_range: [1.55, 1.95]
@@ -25,6 +27,7 @@ env:
     step_time_range: [0.7, 4.0]
     peak_mode: exact
     min_remaining: 0.2
+    parameter_updates: tick
     kp: 4000.0
     ki: 4000.0
     kd: 400.0
@@ -34,6 +37,7 @@ env:
     ankle_damping: 10.0
     torso_support: true
     arm_support: 0.15
+    arm_damping: 20.0
     support_stiffness: 3000.0
     support_damping: 300.0
     friction: 1.0
@@ -54,23 +58,24 @@ env:
     fall_height: 0.75
     max_pitch: 0.6
     reset_noise_scale: 0.01
-  n_envs: 16
+  n_envs: 4
   vec_env: batched
   max_episode_steps: null
-  residual: null
-normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
+  residual: {base: obstacle_aware, scale: 0.3, step_time_scale: null}
+normalize: {obs: true, reward: false, clip_obs: 10.0, clip_reward: 10.0}
 policy:
   net_arch:
-    pi: [128, 128]
-    vf: [128, 128]
-  activation_fn: tanh
-  log_std_init: -3.5
+    pi: [256, 256]
+    qf: [256, 256]
+  activation_fn: relu
+  log_std_init: null
   ortho_init: null
   n_critics: null
-hyperparams: {learning_rate: 0.0001, lr_schedule: constant, n_steps: 256, batch_size: 1024,
-  n_epochs: 10, gamma: 0.995, gae_lambda: 0.95, clip_range: 0.2, clip_range_vf: null,
-  normalize_advantage: true, ent_coef: 0.0, vf_coef: 0.5, max_grad_norm: 0.5, use_sde: true,
-  sde_sample_freq: 50, target_kl: null, stats_window_size: 100}
-train: {checkpoint_freq: 200000, keep_checkpoints: 3, eval_freq: 100000, eval_episodes: 10,
-  eval_seed: 1000000, progress_bar: false, device: cpu, torch_threads: 1, log_interval: 1,
-  verbose: 1}
+hyperparams: {lr_schedule: constant, learning_rate: 0.0003, buffer_size: 200000, learning_starts: 256,
+  batch_size: 256, tau: 0.005, gamma: 0.95, train_freq: 1, gradient_steps: -1, action_noise: null,
+  replay_buffer_kwargs: null, optimize_memory_usage: false, n_steps: 1, ent_coef: auto,
+  target_update_interval: 1, target_entropy: auto, top_quantiles_to_drop_per_net: 2,
+  use_sde: false, sde_sample_freq: -1, use_sde_at_warmup: false, stats_window_size: 100}
+train: {checkpoint_freq: 2000, keep_checkpoints: 1, eval_freq: 2000, eval_episodes: 10,
+  eval_seed: 1000000, eval_at_start: true, time_limit: 900.0, progress_bar: false,
+  device: cpu, torch_threads: 1, log_interval: 1, verbose: 1}
