@@ -17,7 +17,9 @@ import json
 import subprocess
 import sys
 import threading
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 SETUPS = (  # the order they start in (two at a time)
@@ -48,6 +50,25 @@ def _command(setup: str, env_id: str, out: Path) -> list[str]:
     return cmd
 
 
+def run_lanes(queue: list[Any], work: Callable[[Any], None], lanes: int) -> None:
+    """Run ``work(item)`` for every item of ``queue``, in order, ``lanes`` at a time."""
+    lock = threading.Lock()
+
+    def lane() -> None:
+        while True:
+            with lock:
+                if not queue:
+                    return
+                item = queue.pop(0)
+            work(item)
+
+    threads = [threading.Thread(target=lane) for _ in range(lanes)]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--env", required=True)
@@ -60,28 +81,18 @@ def main() -> int:
         for s in SETUPS
         if not _finished(args.out / args.env / s) and not _finished(committed / s, flat=True)
     ]
-    lock = threading.Lock()
 
-    def lane() -> None:
-        while True:
-            with lock:
-                if not queue:
-                    return
-                setup = queue.pop(0)
-            folder = args.out / args.env / setup
-            folder.mkdir(parents=True, exist_ok=True)
-            log = (folder / "train.log").open("w")
-            print(f"start {setup}", flush=True)
+    def train(setup: str) -> None:
+        folder = args.out / args.env / setup
+        folder.mkdir(parents=True, exist_ok=True)
+        print(f"start {setup}", flush=True)
+        with (folder / "train.log").open("w") as log:
             code = subprocess.call(
                 _command(setup, args.env, folder), cwd=ROOT, stdout=log, stderr=subprocess.STDOUT
             )
-            print(f"done {setup}: exit {code}", flush=True)
+        print(f"done {setup}: exit {code}", flush=True)
 
-    threads = [threading.Thread(target=lane) for _ in range(args.lanes)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    run_lanes(queue, train, args.lanes)
     return 0
 
 

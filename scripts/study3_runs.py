@@ -19,10 +19,9 @@ import fcntl
 import json
 import shutil
 import subprocess
-import threading
 from pathlib import Path
 
-from study3_pilot import ROOT, _command, _finished
+from study3_pilot import ROOT, _command, _finished, run_lanes
 
 SEEDS = (0, 1, 2, 3, 4)
 #: what is kept of a run: enough to evaluate its selected model and plot its curve
@@ -80,36 +79,26 @@ def main() -> int:
     args = parser.parse_args()
     kept = ROOT / "docs" / "study3" / "runs" / args.env
     queue = [s for s in SEEDS if not _finished(kept / f"{args.setup}_s{s}", flat=True)]
-    lock = threading.Lock()
 
-    def lane() -> None:
-        while True:
-            with lock:
-                if not queue:
-                    return
-                seed = queue.pop(0)
-            folder = args.out / args.env / f"{args.setup}_s{seed}"
-            if folder.exists():
-                shutil.rmtree(folder)  # an unfinished run starts again
-            folder.mkdir(parents=True)
-            cmd = _command(args.setup, args.env, folder) + ["--set", f"seed={seed}"]
-            print(f"start seed {seed}", flush=True)
-            with (folder / "train.log").open("w") as log:
-                code = subprocess.call(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
-            runs = [p.parent for p in folder.glob("*/status.json")]
-            state = json.loads((runs[0] / "status.json").read_text())["state"] if runs else None
-            print(f"done seed {seed}: exit {code}, {state}", flush=True)
-            if state != "complete":
-                continue
-            dest = keep(runs[0], kept / f"{args.setup}_s{seed}")
-            if args.commit:
-                commit(dest, f"Study 3, {args.env}: {args.setup} seed {seed} (model, curve)")
+    def train(seed: int) -> None:
+        folder = args.out / args.env / f"{args.setup}_s{seed}"
+        if folder.exists():
+            shutil.rmtree(folder)  # an unfinished run starts again
+        folder.mkdir(parents=True)
+        cmd = _command(args.setup, args.env, folder) + ["--set", f"seed={seed}"]
+        print(f"start seed {seed}", flush=True)
+        with (folder / "train.log").open("w") as log:
+            code = subprocess.call(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
+        runs = [p.parent for p in folder.glob("*/status.json")]
+        state = json.loads((runs[0] / "status.json").read_text())["state"] if runs else None
+        print(f"done seed {seed}: exit {code}, {state}", flush=True)
+        if state != "complete":
+            return
+        dest = keep(runs[0], kept / f"{args.setup}_s{seed}")
+        if args.commit:
+            commit(dest, f"Study 3, {args.env}: {args.setup} seed {seed} (model, curve)")
 
-    threads = [threading.Thread(target=lane) for _ in range(args.lanes)]
-    for t in threads:
-        t.start()
-    for t in threads:
-        t.join()
+    run_lanes(queue, train, args.lanes)
     return 0
 
 
