@@ -15,3 +15,29 @@ def pytest_configure(config: pytest.Config) -> None:
     reason = unsupported_kernel()
     if reason is not None:
         pytest.exit(reason, returncode=0)
+
+
+@pytest.fixture
+def tiny_stride_run(tmp_path):
+    """A function training a 64-stride PPO run per stride (smoke config, 150-tick episodes)
+    with extra ``KEY=VALUE`` overrides; returns its run folder."""
+    from pathlib import Path
+
+    from exoped_rl.config import load_config
+    from exoped_rl.training import train
+
+    def make(*overrides: str) -> Path:
+        root = Path(__file__).resolve().parent.parent
+        settings = [
+            "total_timesteps=64",
+            "hyperparams.n_steps=32",
+            "hyperparams.batch_size=32",
+            "train.eval_freq=64",
+            "train.checkpoint_freq=64",
+            "env.kwargs={decision: stride, max_episode_ticks: 150}",
+            *overrides,
+        ]
+        config = load_config(root / "configs" / "smoke.yaml", settings)
+        return train(config, tmp_path / "runs", command=["test"]).run_dir
+
+    return make

@@ -1,7 +1,5 @@
 """The stride interface (decision="stride"): one env step per stride of the gait."""
 
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -236,28 +234,16 @@ def test_a_stride_policy_on_the_tick_interface_runs_the_stride_interfaces_ticks(
     assert episodes >= 2
 
 
-def test_a_stride_policy_evaluates_on_the_plain_env_with_its_stride_return(tmp_path):
+def test_a_stride_policy_evaluates_on_the_plain_env_with_its_stride_return(
+    tmp_path, tiny_stride_run
+):
     """evaluate() runs a run trained per stride on the tick interface through PerStride: its
     episode returns are those of the stride interface (the same ticks, summed in another
     grouping: equal to 1e-9 for returns below 1e3)."""
-    from exoped_rl.config import load_config
     from exoped_rl.evaluation import evaluate
     from exoped_rl.loading import load_model
-    from exoped_rl.training import train
 
-    root = Path(__file__).resolve().parent.parent
-    config = load_config(
-        root / "configs" / "smoke.yaml",
-        [
-            "total_timesteps=64",
-            "hyperparams.n_steps=32",
-            "hyperparams.batch_size=32",
-            "train.eval_freq=64",
-            "train.checkpoint_freq=64",
-            "env.kwargs={decision: stride, max_episode_ticks: 150}",
-        ],
-    )
-    run = train(config, tmp_path / "runs", command=["test"]).run_dir
+    run = tiny_stride_run()
     result = evaluate([str(run)], "Exoped-v2", 2, tmp_path / "eval", plots=False)
     assert result.results["env_kwargs"].get("decision", "tick") == "tick"
     entry = result.results["policies"][0]

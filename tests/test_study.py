@@ -62,30 +62,13 @@ def test_learning_curve_keeps_only_completed_evaluations(tmp_path):
     np.testing.assert_array_equal(curve[:, 0], [100, 200])
 
 
-def test_the_study_evaluates_a_stride_residual_run_as_evaluate_does(tmp_path):
+def test_the_study_evaluates_a_stride_residual_run_as_evaluate_does(tmp_path, tiny_stride_run):
     """A run trained per stride as a residual on the library: the study drives the tick
     interface through the residual and asks once per stride, as ``evaluate()`` does, so the
     two give the same episodes (the same computation: exactly); the label is the learner's."""
-    from pathlib import Path
-
-    from exoped_rl.config import load_config
     from exoped_rl.evaluation import evaluate
-    from exoped_rl.training import train
 
-    root = Path(__file__).resolve().parent.parent
-    config = load_config(
-        root / "configs" / "smoke.yaml",
-        [
-            "total_timesteps=64",
-            "hyperparams.n_steps=32",
-            "hyperparams.batch_size=32",
-            "train.eval_freq=64",
-            "train.checkpoint_freq=64",
-            "env.kwargs={decision: stride, max_episode_ticks: 150}",
-            "env.residual={base: gait_library, scale: 0.3}",
-        ],
-    )
-    run = train(config, tmp_path / "runs", command=["test"]).run_dir
+    run = tiny_stride_run("env.residual={base: gait_library, scale: 0.3}")
     assert learner_label([run]) == "PPO"
     seeds = [2_000_000, 2_000_001]
     found = evaluate_task("Exoped-v2", [run], ["gait_library"], seeds, "PPO", max_episode_steps=150)
