@@ -132,6 +132,21 @@ def score_matrix(runs: Sequence[Sequence[EpisodeResult]], metric: str = "return"
     return np.array([[r.metrics[metric] for r in episodes] for episodes in runs], dtype=float)
 
 
+def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> float:
+    """P(X > Y) averaged over tasks, as ``rliable.metrics.probability_of_improvement``.
+
+    Both are the Mann-Whitney U statistic over (runs of X) x (runs of Y) per task, divided by
+    the number of pairs: U counts the pairs with x > y plus half the ties. Counting the pairs
+    with one array comparison gives the same half-integers as scipy's rank sums, so the result
+    is the same float, at a fraction of the cost of one scipy call per task (the bootstrap makes
+    thousands of these per pair of policies).
+    """
+    x = np.asarray(scores_x, dtype=float)[:, None, :]
+    y = np.asarray(scores_y, dtype=float)[None, :, :]
+    u = (x > y).sum(axis=(0, 1)) + 0.5 * (x == y).sum(axis=(0, 1))
+    return float(np.mean(u / (x.shape[0] * y.shape[1])))
+
+
 def statistics(
     episodes: Mapping[str, Sequence[Sequence[EpisodeResult]]],
     learner: str = "PPO",
@@ -160,7 +175,7 @@ def statistics(
         pairs = {label: [scores[learner], s] for label, s in scores.items() if label != learner}
 
         def improvement(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-            return np.array([metrics.probability_of_improvement(x, y)])
+            return np.array([probability_of_improvement(x, y)])
 
         if pairs:
             p_point, p_interval = rly.get_interval_estimates(pairs, improvement, reps=reps)

@@ -107,14 +107,14 @@ def main(argv: list[str] | None = None) -> int:
     kwargs = {} if args.max_episode_ticks is None else {"max_episode_ticks": args.max_episode_ticks}
     ticks = args.max_episode_ticks
 
-    policies = [args.base]
     library = args.out / "fine_library.json"
     if not library.is_file():
         started = time.perf_counter()
         library.write_text(json.dumps(fine_library.build(), indent=2) + "\n")
         print(f"fine library built in {time.perf_counter() - started:.0f} s", flush=True)
-    obstacles = args.env.startswith("ExopedObstacles")  # obstacle_aware over the finer library
-    policies.append(f"{'obstacle_aware' if obstacles else 'gait_library'}:library={library}")
+    # the base, the task's shipped rule and that rule over the finer library, each once
+    rule = "obstacle_aware" if args.env.startswith("ExopedObstacles") else "gait_library"
+    policies = list(dict.fromkeys([args.base, rule, f"{rule}:library={library}"]))
     baselines = args.out / f"{args.env}_baselines.csv"
     done = {(r["policy"], int(r["seed"])) for r in _rows(baselines)}
     for spec in policies:

@@ -3,11 +3,13 @@ training seed 0, two runs side by side, each stopped by its config's wall-clock 
 
     python scripts/study3_pilot.py --env Exoped-v2 [--out results/study3/pilot] [--lanes 2]
     python scripts/study3_pilot.py --env ExopedObstacles-v2
+    python scripts/study3_pilot.py --env ExopedWalkTest-v1 \
+        --setups ppo_stride_residual tqc_stride_residual
 
 A setup whose folder already holds a finished run (status complete), or whose curve and
 status are committed in docs/study3/pilot/<env id>/<setup>/, is skipped, so the pilot
-resumes where it stopped, on this machine or another. On ExopedObstacles-v2 the env kwargs
-file is the obstacle task's and a residual's base is obstacle_aware.
+resumes where it stopped, on this machine or another. ``TASKS`` holds what another task
+changes in the configs (its env kwargs file, a residual's base).
 """
 
 from __future__ import annotations
@@ -40,13 +42,36 @@ def _finished(folder: Path, flat: bool = False) -> bool:
     return False
 
 
+#: what a task changes in the setups' configs (written for Exoped-v2): its env kwargs file,
+#: a residual's base, and settings the task's length asks for
+TASKS: dict[str, dict[str, str]] = {
+    "Exoped-v2": {},
+    "ExopedObstacles-v2": {
+        "env.kwargs_file": "../env/exoped_obstacles.yaml",
+        "env.residual.base": "obstacle_aware",
+    },
+    # six minutes are about 400 strides: gamma 0.99 looks about 100 strides (two winding time
+    # constants) ahead; five validation walk tests, more often than the short tasks' ten
+    "ExopedWalkTest-v1": {
+        "env.kwargs_file": "../env/exoped_walk_test.yaml",
+        "env.residual.base": "fastest_gait",
+        "hyperparams.gamma": "0.99",
+        "train.eval_episodes": "5",
+    },
+}
+#: the walk test's evaluation interval per learner (strides), for a few points in 900 s
+WALK_TEST_EVAL_FREQ = {"ppo": "3072", "tqc": "1000"}
+
+
 def _command(setup: str, env_id: str, out: Path) -> list[str]:
     cmd = [sys.executable, str(ROOT / "train.py"), "--config", f"configs/study3/{setup}.yaml"]
     cmd += ["--out", str(out), "--no-progress", "--set", f"env.id={env_id}"]
-    if env_id.startswith("ExopedObstacles"):
-        cmd += ["--set", "env.kwargs_file=../env/exoped_obstacles.yaml"]
-        if "residual" in setup:
-            cmd += ["--set", "env.residual.base=obstacle_aware"]
+    for key, value in TASKS[env_id].items():
+        if key.startswith("env.residual.") and "residual" not in setup:
+            continue
+        cmd += ["--set", f"{key}={value}"]
+    if env_id.startswith("ExopedWalkTest"):
+        cmd += ["--set", f"train.eval_freq={WALK_TEST_EVAL_FREQ[setup.split('_')[0]]}"]
     return cmd
 
 
@@ -74,11 +99,12 @@ def main() -> int:
     parser.add_argument("--env", required=True)
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "study3" / "pilot")
     parser.add_argument("--lanes", type=int, default=2)
+    parser.add_argument("--setups", nargs="+", default=SETUPS, choices=SETUPS)
     args = parser.parse_args()
     committed = ROOT / "docs" / "study3" / "pilot" / args.env  # finished runs' curves
     queue = [
         s
-        for s in SETUPS
+        for s in args.setups
         if not _finished(args.out / args.env / s) and not _finished(committed / s, flat=True)
     ]
 

@@ -12,7 +12,13 @@ from scipy import stats as scipy_stats
 import exoped_env  # noqa: F401
 from exoped_rl.episodes import METRICS, EpisodeResult
 from exoped_rl.loading import EvaluationError, resolve_policy
-from exoped_rl.study import evaluate_task, learner_label, read_curve, statistics
+from exoped_rl.study import (
+    evaluate_task,
+    learner_label,
+    probability_of_improvement,
+    read_curve,
+    statistics,
+)
 
 
 def _episodes(returns: np.ndarray) -> list[list[EpisodeResult]]:
@@ -50,6 +56,19 @@ def test_iqm_intervals_and_probability_of_improvement():
     assert result["base"]["trips_per_m"] == pytest.approx(0.5)  # 20 trips over 40 m
     equal = statistics({"PPO": _episodes(baseline), "base": _episodes(baseline)}, reps=50)
     assert equal["base"]["p_improvement"] == pytest.approx(0.5)
+
+
+def test_probability_of_improvement_is_rliables_exactly():
+    # Same mathematics, exact: both count half-integer pairs and divide by the same integer.
+    from rliable import metrics
+
+    rng = np.random.default_rng(1)
+    for runs_x, runs_y in ((5, 1), (5, 5), (3, 4)):
+        x = rng.integers(0, 4, (runs_x, 30)).astype(float)  # small integers: many ties
+        y = rng.integers(0, 4, (runs_y, 30)).astype(float)
+        assert probability_of_improvement(x, y) == metrics.probability_of_improvement(x, y)
+        z = rng.normal(size=(runs_x, 30))
+        assert probability_of_improvement(z, z) == metrics.probability_of_improvement(z, z)
 
 
 def test_learning_curve_keeps_only_completed_evaluations(tmp_path):
