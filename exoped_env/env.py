@@ -466,11 +466,12 @@ class ExopedWalkTestEnv(ExopedEnv):
     truncates at the shorter of its ``max_episode_steps`` and the test.
 
     ## Arguments
-    Those of ``Exoped-v2`` (``configs/env/exoped_walk_test.yaml`` lists all one to one), with:
+    Those of ``Exoped-v2`` (``configs/env/exoped_walk_test.yaml`` lists all one to one), with
+    ``max_episode_ticks`` None meaning the test's ticks in both interfaces, and:
 
     | argument | default | unit | meaning |
     |---|---|---|---|
-    | speed_command_range | None | m/s | no speed command (Exoped-v2: (0.1, 0.2)) |
+    | speed_command_range | None | m/s | no speed command (Exoped-v2: (0.1, 0.3)) |
     | test_duration | 360.0 | s | the test's duration: truncation and the clock's scale |
 
     ## Version History

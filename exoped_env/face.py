@@ -41,14 +41,15 @@ def check_decision(decision: Any) -> str:
 def episode_tick_limit(kwargs: dict[str, Any], core: ExopedBatch) -> int | None:
     """The ticks after which the env itself truncates an episode (None: never).
 
-    ``max_episode_ticks`` if given; in the stride interface otherwise the registered time
-    limit's ticks (its env steps are strides, so Gymnasium's TimeLimit does not count
-    ticks); a timed test's ticks (``ExopedWalkTest-v1``) bound it in both interfaces.
+    ``max_episode_ticks`` if given; a timed test's ticks (``ExopedWalkTest-v1``) bound it
+    in both interfaces and are the default; in the stride interface of an untimed task
+    otherwise the registered time limit's ticks (its env steps are strides, so Gymnasium's
+    TimeLimit does not count ticks).
     """
     limit = kwargs.get("max_episode_ticks")
     if limit is not None:
         limit = check_integer("max_episode_ticks", limit, 1)
-    elif kwargs.get("decision", "tick") == "stride":
+    elif kwargs.get("decision", "tick") == "stride" and core.test_ticks is None:
         limit = DEFAULT_MAX_EPISODE_TICKS
     if core.test_ticks is not None:
         limit = core.test_ticks if limit is None else min(limit, core.test_ticks)

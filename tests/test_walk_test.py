@@ -125,6 +125,26 @@ def test_the_test_truncates_itself_at_test_duration():
     assert gym.make_vec(ID, num_envs=2, test_duration=SHORT).unwrapped.max_episode_steps == 100
 
 
+def test_the_stride_interface_walks_the_whole_test():
+    # the stride interface's 1000-tick default is an untimed task's: a test longer than that
+    # runs to its end, single and batched; a max_episode_ticks given ends it first
+    long = 24.0  # s: 1200 ticks, past the untimed default
+    for make in (
+        lambda **kw: gym.make(ID, decision="stride", test_duration=long, **kw),
+        lambda **kw: gym.make_vec(ID, num_envs=2, decision="stride", test_duration=long, **kw),
+    ):
+        assert make().unwrapped.max_episode_ticks == 1200
+        assert make(max_episode_ticks=300).unwrapped.max_episode_ticks == 300
+    env = gym.make(ID, decision="stride", test_duration=long)
+    env.reset(seed=0)
+    ticks, truncated = 0, False
+    while not truncated:
+        _, _, terminated, truncated, info = env.step(np.zeros(3, dtype=np.float32))
+        assert not terminated
+        ticks += info["ticks"]
+    assert ticks == 1200
+
+
 @pytest.mark.parametrize("duration", [0.01, -1.0, float("nan"), 1e6])
 def test_a_bad_test_duration_names_the_argument(duration):
     with pytest.raises(ValueError, match="test_duration"):
