@@ -3,6 +3,8 @@ seeds 0-4, two runs side by side, each stopped by its config's wall-clock limit.
 
     python scripts/study3_runs.py --env Exoped-v2 --setup ppo_stride [--commit]
     python scripts/study3_runs.py --env ExopedObstacles-v2 --setup sac_stride_residual
+    python scripts/study3_runs.py --env ExopedWalkTest-v1 --setup tqc_stride_residual \
+        --variant distance --set env.kwargs.heat_weight=0 ...   # config changes, named
 
 Each finished run's small outputs (config, selected model and its normalisation, curve,
 status, versions) are copied into docs/study3/runs/<env id>/<setup>_s<seed>/, the folder the
@@ -76,16 +78,23 @@ def main() -> int:
     parser.add_argument("--out", type=Path, default=ROOT / "results" / "study3" / "runs")
     parser.add_argument("--lanes", type=int, default=2)
     parser.add_argument("--commit", action="store_true", help="git-commit each kept run")
+    parser.add_argument("--variant", help="a name for --set changes: <setup>_<variant>_s<seed>")
+    parser.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
     args = parser.parse_args()
+    if args.set and not args.variant:
+        parser.error("--set needs --variant (the runs' folders must differ from the setup's)")
+    name = f"{args.setup}_{args.variant}" if args.variant else args.setup
     kept = ROOT / "docs" / "study3" / "runs" / args.env
-    queue = [s for s in SEEDS if not _finished(kept / f"{args.setup}_s{s}", flat=True)]
+    queue = [s for s in SEEDS if not _finished(kept / f"{name}_s{s}", flat=True)]
 
     def train(seed: int) -> None:
-        folder = args.out / args.env / f"{args.setup}_s{seed}"
+        folder = args.out / args.env / f"{name}_s{seed}"
         if folder.exists():
             shutil.rmtree(folder)  # an unfinished run starts again
         folder.mkdir(parents=True)
         cmd = _command(args.setup, args.env, folder) + ["--set", f"seed={seed}"]
+        for change in args.set:
+            cmd += ["--set", change]
         print(f"start seed {seed}", flush=True)
         with (folder / "train.log").open("w") as log:
             code = subprocess.call(cmd, cwd=ROOT, stdout=log, stderr=subprocess.STDOUT)
@@ -94,9 +103,9 @@ def main() -> int:
         print(f"done seed {seed}: exit {code}, {state}", flush=True)
         if state != "complete":
             return
-        dest = keep(runs[0], kept / f"{args.setup}_s{seed}")
+        dest = keep(runs[0], kept / f"{name}_s{seed}")
         if args.commit:
-            commit(dest, f"Study 3, {args.env}: {args.setup} seed {seed} (model, curve)")
+            commit(dest, f"Study 3, {args.env}: {name} seed {seed} (model, curve)")
 
     run_lanes(queue, train, args.lanes)
     return 0
