@@ -7,7 +7,7 @@ policies and baselines (``resolve_policy``).
   taken from ``<stem>_vecnormalize.pkl`` beside it, and the run's config from the folders
   above it if there is one);
 - ``pretrained:<env id>``: the policy shipped for that task in ``policies/pretrained/``
-  (model, normalisation statistics, config, provenance; ``docs/learning_results.md``);
+  (model, normalisation statistics, config, provenance; ``docs/study3.md``);
 - a baseline: ``experiment1``, ``experiment2``, ``constant[:key=value,...]``,
   ``obstacle_aware[:...]``, ``gait_library``, ``scaling`` (see ``policies``).
 """
