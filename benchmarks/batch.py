@@ -2,9 +2,8 @@
 
     python -m benchmarks.batch [--quick] [--memory] [--json OUT]
 
-All contenders of a measurement run interleaved in one process (A B C, A B C, ...) and the
-goals are ratios of medians measured in the same run, so that a noisy machine moves
-numerator and denominator together:
+All contenders of a measurement run interleaved in one process and the goals are paired
+ratios measured in the same run (``benchmarks.harness``):
 
 - ``ExopedVectorEnv`` env steps/s and real-time factor for N in 1, 8, 32, 64 (random
   actions), and the bare batched physics of the same model (the same ``Batch`` calls with
@@ -12,7 +11,7 @@ numerator and denominator together:
 - ``SubprocVecEnv`` with 2 workers of the single env and of ``Walker2d-v5``;
 - SB3 PPO training steps/s through ``ExopedVecEnv`` (N 16, 32) and through
   ``SubprocVecEnv(2)``, at the same rollout size (n_steps x n_envs), epochs and batch size;
-- the single env's real-time factor against ``Walker2d-v5``'s (``benchmark.py``'s rtf);
+- the single env's real-time factor against ``Walker2d-v5``'s, both through ``gym.make``;
 - optionally (``--memory``) the RSS growth over 1M env steps at N = 64.
 """
 
@@ -20,30 +19,31 @@ from __future__ import annotations
 
 import argparse
 import dataclasses
+import functools
+import importlib
 import json
-import statistics
-import sys
 import time
 from pathlib import Path
 from typing import Any, NamedTuple
 
+import gymnasium as gym
 import numpy as np
 
-from benchmarks.benchmark import (
-    EXOPED_ID,
-    WALKER_ID,
+from benchmarks.harness import (
     Contender,
     Goal,
-    exoped_rtf,
-    interleave,
+    format_report,
     machine_info,
-    make_bench_vec_env,
     paired_ratio,
-    vec_env_rate,
-    walker_rtf,
+    progress,
+    record,
 )
 from exoped_env.physics import BatchPhysics, default_threads
 
+EXOPED_ID = "Exoped-v2"
+WALKER_ID = "Walker2d-v5"
+N_WORKERS = 2  # SubprocVecEnv workers
+CONSTANT_GAIT = (0.6, 0.1, 1.2)  # Ls m, Hs m, ts s: the single env's real-time factor
 SIZES_N = (1, 8, 32, 64)
 PPO_N_ENVS = (16, 32)
 ROLLOUT = 4096  # n_steps x n_envs of every PPO contender
@@ -76,7 +76,44 @@ QUICK = BatchSizes(
 
 
 def _progress(message: str) -> None:
-    print(f"[batch benchmark] {message}", file=sys.stderr, flush=True)
+    progress("batch benchmark", message)
+
+
+def _make_env(env_id: str) -> gym.Env:
+    """Module-level env factory: picklable for the vector envs' worker processes."""
+    importlib.import_module("exoped_env")  # registers the ids in a fresh worker
+    return gym.make(env_id)
+
+
+def single_rtf(env_id: str, sim_seconds: float) -> Contender:
+    """Real-time factor of one env through ``gym.make``, resets included: Exoped with the
+    constant gait, Walker2d-v5 with random actions."""
+    env = gym.make(env_id)
+    dt = env.unwrapped.dt
+    steps = max(1, round(sim_seconds / dt))
+    if env_id == EXOPED_ID:
+        from exoped_env.core.gait import GaitParams
+
+        u = env.unwrapped
+        gait = u.action_map.to_action(GaitParams(*CONSTANT_GAIT), u.step_length_scale)
+        actions = np.tile(np.clip(gait, -1.0, 1.0).astype(np.float32), (steps, 1))
+        key, what = "exoped_rtf", "constant gait (Ls 0.6 m, Hs 0.1 m, ts 1.2 s)"
+    else:
+        space = env.action_space
+        rng = np.random.default_rng(0)
+        actions = rng.uniform(space.low, space.high, (steps, *space.shape)).astype(space.dtype)
+        key, what = "walker_rtf", f"random actions (dt {dt} s)"
+
+    def measure() -> float:
+        env.reset(seed=0)
+        start = time.perf_counter()
+        for action in actions:
+            _, _, terminated, truncated, _ = env.step(action)
+            if terminated or truncated:
+                env.reset()
+        return steps * dt / (time.perf_counter() - start)
+
+    return Contender(key, f"{env_id} real-time factor, {what}", "sim s / wall s", measure)
 
 
 def vector_rate(n: int, steps: int, nthread: int) -> tuple[Contender, Contender]:
@@ -123,10 +160,32 @@ def vector_rate(n: int, steps: int, nthread: int) -> tuple[Contender, Contender]
 
 
 def subproc_rate(env_id: str, steps: int) -> tuple[Contender, Any]:
-    """``benchmark.py``'s SubprocVecEnv(2) env-rate contender, and its vector env."""
-    venv = make_bench_vec_env(env_id)
+    """Env steps/s (all workers, random actions) through SB3's ``SubprocVecEnv`` of
+    ``N_WORKERS`` single envs, and that vector env (the process-parallel contender)."""
+    from stable_baselines3.common.vec_env import SubprocVecEnv
+
+    venv = SubprocVecEnv([functools.partial(_make_env, env_id)] * N_WORKERS)
+    venv.seed(0)
+    venv.reset()
+    space = venv.action_space
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(space.low, space.high, (steps, venv.num_envs, *space.shape))
+    actions = actions.astype(space.dtype)
+
+    def measure() -> float:
+        start = time.perf_counter()
+        for action in actions:
+            venv.step(action)
+        return steps * venv.num_envs / (time.perf_counter() - start)
+
     key = "exoped" if env_id == EXOPED_ID else "walker"
-    return vec_env_rate(venv, env_id, steps)._replace(name=f"subproc_{key}"), venv
+    contender = Contender(
+        f"subproc_{key}",
+        f"{env_id} SubprocVecEnv({N_WORKERS}), env steps/s, random actions",
+        "steps/s",
+        measure,
+    )
+    return contender, venv
 
 
 def ppo_rate(venv: Any, name: str, steps: int) -> Contender:
@@ -191,23 +250,14 @@ def memory_growth(steps: int, n: int = 64) -> MemoryGrowth:
 def run(sizes: BatchSizes, memory: bool = False) -> dict[str, Any]:
     nthread = default_threads()
     report: dict[str, Any] = {
-        "machine": machine_info(),
+        "machine": machine_info() | {"threads": nthread},
         "sizes": dataclasses.asdict(sizes),
-        "nthread": nthread,
         "results": {},
     }
     results = report["results"]
 
     def measure(contenders: list[Contender]) -> dict[str, list[float]]:
-        values = interleave(contenders, sizes.repeats, sizes.warmup)
-        for c in contenders:
-            results[c.name] = {
-                "description": c.description,
-                "unit": c.unit,
-                "median": statistics.median(values[c.name]),
-                "values": values[c.name],
-            }
-        return values
+        return record(results, contenders, sizes.repeats, sizes.warmup)
 
     _progress(f"vector env vs bare batched physics, N in {SIZES_N}, {nthread} threads")
     pairs = [vector_rate(n, sizes.vector_steps, nthread) for n in SIZES_N]
@@ -229,7 +279,7 @@ def run(sizes: BatchSizes, memory: bool = False) -> dict[str, Any]:
         venv_exoped.close()
         venv_walker.close()
     _progress("single-env real-time factor vs Walker2d-v5")
-    values |= measure([exoped_rtf(sizes.sim_seconds), walker_rtf(sizes.sim_seconds)])
+    values |= measure([single_rtf(i, sizes.sim_seconds) for i in (EXOPED_ID, WALKER_ID)])
     dt = 0.02
     for n in SIZES_N:
         results[f"rtf_vector_{n}"] = {
@@ -293,31 +343,6 @@ def run(sizes: BatchSizes, memory: bool = False) -> dict[str, Any]:
     return report
 
 
-def format_report(report: dict[str, Any]) -> str:
-    lines = [
-        f"Machine: {json.dumps(report['machine'])}",
-        f"threads: {report['nthread']}",
-        "",
-        "| measurement | median | unit | repeats |",
-        "|---|---:|---|---|",
-    ]
-    for r in report["results"].values():
-        values = ", ".join(f"{v:,.0f}" if v >= 100 else f"{v:.3g}" for v in r["values"])
-        lines.append(f"| {r['description']} | {r['median']:,.1f} | {r['unit']} | {values} |")
-    lines += ["", "| goal | measured | target | result |", "|---|---:|---|---|"]
-    for g in report["goals"]:
-        lines.append(
-            f"| {g['description']} | {g['measured']:.3g} | {g['comparison']} "
-            f"{g['target']:g} | {'PASS' if g['passed'] else 'FAIL'} |"
-        )
-    if "memory" in report:
-        m = report["memory"]
-        lines.append(
-            f"\nRSS {m['rss_start']:.1f} -> {m['rss_end']:.1f} MB over {m['steps']:,} env steps"
-        )
-    return "\n".join(lines)
-
-
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller sizes (a few minutes)")
@@ -326,6 +351,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     report = run(QUICK if args.quick else FULL, memory=args.memory)
     print(format_report(report))
+    if "memory" in report:
+        m = report["memory"]
+        print(f"\nRSS {m['rss_start']:.1f} -> {m['rss_end']:.1f} MB over {m['steps']:,} env steps")
     if args.json:
         args.json.write_text(json.dumps(report, indent=2, default=float))
     return 0

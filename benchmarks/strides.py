@@ -24,7 +24,27 @@ import gymnasium as gym
 import numpy as np
 
 import exoped_env  # noqa: F401
+from exoped_rl.stride_policy import PerStride
 from policies import make_baseline
+
+
+class _Proposals:
+    """The benchmark's policy (SB3's ``predict``): the library's action, plus Gaussian noise,
+    or a uniform random action; clipped to the action space."""
+
+    def __init__(self, venv: gym.vector.VectorEnv, policy: str, noise: float, seed: int):
+        self.library = make_baseline("gait_library", venv)
+        self.policy, self.noise = policy, noise
+        self.rng = np.random.default_rng(seed)
+
+    def predict(self, obs: np.ndarray, **_: object) -> tuple[np.ndarray, None]:
+        n = len(obs)
+        if self.policy == "random":
+            return self.rng.uniform(-1.0, 1.0, (n, 3)), None
+        action = self.library.predict(obs)[0]
+        if self.noise > 0:
+            action = action + self.rng.normal(0.0, self.noise, (n, 3))
+        return np.clip(action, -1.0, 1.0), None
 
 
 def _rate(decision: str, n: int, seconds: float, policy: str, noise: float, seed: int):
@@ -36,35 +56,21 @@ def _rate(decision: str, n: int, seconds: float, policy: str, noise: float, seed
         decision=decision,
         autoreset_mode="SameStep",
     )
-    rng = np.random.default_rng(seed)
-    library = make_baseline("gait_library", venv)
+    proposals = _Proposals(venv, policy, noise, seed)
+    # the tick interface asks at each stride's first tick and holds, as a stride step does
+    agent = proposals if decision == "stride" else PerStride(proposals, venv)
     obs, _ = venv.reset(seed=seed)
-    core = venv.unwrapped.core if hasattr(venv, "unwrapped") else venv.core
-    held = np.zeros((n, 3))
-    start = core.gait.stride.copy()
     ticks, longest, inside = 0, 0, 0.0
-    new = np.ones(n, dtype=bool)
     while inside < seconds:
-        if policy == "random":
-            proposal = rng.uniform(-1.0, 1.0, (n, 3))
-        else:
-            proposal = library.predict(obs)[0] + rng.normal(0.0, noise, (n, 3)) * (noise > 0)
-        if decision == "stride":
-            held = np.clip(proposal, -1.0, 1.0)
-        else:  # a new choice only where a stride starts (or an episode did)
-            new = new | (core.gait.stride != start)
-            held = np.where(new[:, None], np.clip(proposal, -1.0, 1.0), held)
-            start = core.gait.stride.copy()
-            new[:] = False
+        action = agent.predict(obs)[0]
         t = time.perf_counter()
-        obs, _, terminated, truncated, info = venv.step(held)
+        obs, _, _, _, info = venv.step(action)
         inside += time.perf_counter() - t
         if decision == "stride":
             ticks += int(info["ticks"].sum())
             longest += int(info["ticks"].max())
         else:
             ticks += n
-            new = terminated | truncated
     venv.close()
     utilisation = ticks / (n * longest) if decision == "stride" else 1.0
     return ticks / inside, utilisation
