@@ -43,35 +43,34 @@ def _finished(folder: Path, flat: bool = False) -> bool:
 
 
 #: what a task changes in the setups' configs (written for Exoped-v2): its env kwargs file,
-#: a residual's base, and settings the task's length asks for
-TASKS: dict[str, dict[str, str]] = {
+#: a residual's base, and settings the task's length asks for; a value may depend on the
+#: learner (a mapping from the setup's first word, its ``algo``)
+TASKS: dict[str, dict[str, str | dict[str, str]]] = {
     "Exoped-v2": {},
     "ExopedObstacles-v2": {
         "env.kwargs_file": "../env/exoped_obstacles.yaml",
         "env.residual.base": "obstacle_aware",
     },
     # six minutes are about 400 strides: gamma 0.99 looks about 100 strides (two winding time
-    # constants) ahead; five validation walk tests, more often than the short tasks' ten
+    # constants) ahead; five validation walk tests, a few times in 900 s (in strides)
     "ExopedWalkTest-v1": {
         "env.kwargs_file": "../env/exoped_walk_test.yaml",
         "env.residual.base": "fastest_gait",
         "hyperparams.gamma": "0.99",
         "train.eval_episodes": "5",
+        "train.eval_freq": {"ppo": "3072", "tqc": "1000"},
     },
 }
-#: the walk test's evaluation interval per learner (strides), for a few points in 900 s
-WALK_TEST_EVAL_FREQ = {"ppo": "3072", "tqc": "1000"}
 
 
 def _command(setup: str, env_id: str, out: Path) -> list[str]:
     cmd = [sys.executable, str(ROOT / "train.py"), "--config", f"configs/study3/{setup}.yaml"]
     cmd += ["--out", str(out), "--no-progress", "--set", f"env.id={env_id}"]
+    algo = setup.split("_")[0]
     for key, value in TASKS[env_id].items():
         if key.startswith("env.residual.") and "residual" not in setup:
             continue
-        cmd += ["--set", f"{key}={value}"]
-    if env_id.startswith("ExopedWalkTest"):
-        cmd += ["--set", f"train.eval_freq={WALK_TEST_EVAL_FREQ[setup.split('_')[0]]}"]
+        cmd += ["--set", f"{key}={value[algo] if isinstance(value, dict) else value}"]
     return cmd
 
 
