@@ -38,7 +38,7 @@ from benchmarks.harness import (
     progress,
     record,
 )
-from exoped_env.physics import BatchPhysics, default_threads
+from exoped_env.sim.physics import BatchPhysics, default_threads
 
 EXOPED_ID = "Exoped-v2"
 WALKER_ID = "Walker2d-v5"
@@ -92,7 +92,7 @@ def single_rtf(env_id: str, sim_seconds: float) -> Contender:
     dt = env.unwrapped.dt
     steps = max(1, round(sim_seconds / dt))
     if env_id == EXOPED_ID:
-        from exoped_env.core.gait import GaitParams
+        from exoped_env.core.gait_params import GaitParams
 
         u = env.unwrapped
         gait = u.action_map.to_action(GaitParams(*CONSTANT_GAIT), u.step_length_scale)
@@ -118,7 +118,7 @@ def single_rtf(env_id: str, sim_seconds: float) -> Contender:
 
 def vector_rate(n: int, steps: int, nthread: int) -> tuple[Contender, Contender]:
     """ExopedVectorEnv with random actions: env steps/s; and its bare batched physics."""
-    from exoped_env.vector import ExopedVectorEnv
+    from exoped_env.envs.vector import ExopedVectorEnv
 
     venv = ExopedVectorEnv(n, nthread=nthread)
     venv.reset(seed=0)
@@ -231,7 +231,7 @@ def memory_growth(steps: int, n: int = 64) -> MemoryGrowth:
     """RSS (MB) of one process stepping ExopedVectorEnv(N) with random actions and autoresets."""
     import psutil
 
-    from exoped_env.vector import ExopedVectorEnv
+    from exoped_env.envs.vector import ExopedVectorEnv
 
     venv = ExopedVectorEnv(n)
     venv.reset(seed=0)

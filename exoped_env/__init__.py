@@ -28,19 +28,19 @@ WALK_TEST_MAX_EPISODE_STEPS = 18000  # control ticks: the walk test's 360 s at 2
 if gymnasium is not None:
     gymnasium.register(
         id="Exoped-v2",
-        entry_point="exoped_env.env:ExopedEnv",
-        vector_entry_point="exoped_env.vector:ExopedVectorEnv",
+        entry_point="exoped_env.envs.exoped:ExopedEnv",
+        vector_entry_point="exoped_env.envs.vector:ExopedVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
     gymnasium.register(
         id="ExopedObstacles-v2",
-        entry_point="exoped_env.env:ExopedObstaclesEnv",
-        vector_entry_point="exoped_env.vector:ExopedObstaclesVectorEnv",
+        entry_point="exoped_env.envs.exoped:ExopedObstaclesEnv",
+        vector_entry_point="exoped_env.envs.vector:ExopedObstaclesVectorEnv",
         max_episode_steps=MAX_EPISODE_STEPS,
     )
     gymnasium.register(
         id="ExopedWalkTest-v1",
-        entry_point="exoped_env.env:ExopedWalkTestEnv",
-        vector_entry_point="exoped_env.vector:ExopedWalkTestVectorEnv",
+        entry_point="exoped_env.envs.exoped:ExopedWalkTestEnv",
+        vector_entry_point="exoped_env.envs.vector:ExopedWalkTestVectorEnv",
         max_episode_steps=WALK_TEST_MAX_EPISODE_STEPS,
     )

@@ -24,8 +24,8 @@ from stable_baselines3.common.vec_env import (
     VecNormalize,
 )
 
-from exoped_rl.config import Config, NoiseConfig, ResidualConfig, constructor_kwargs
-from exoped_rl.config.hyperparams import Algorithm, algorithm_class
+from exoped_rl.config.hyperparams import Algorithm, NoiseConfig, algorithm_class, constructor_kwargs
+from exoped_rl.config.schema import Config, ResidualConfig
 from exoped_rl.envs import make_env
 
 #: each learner's SB3 class, from the config's one table

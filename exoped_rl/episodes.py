@@ -6,7 +6,7 @@ each episode from the tick's ``info`` (``METRICS``). Env ``i`` of the batch equa
 env reset with ``seeds[i]`` bit for bit for the same actions; a model's actions on a batch
 of observations may differ from its actions on one observation in the last float bits.
 ``run_episode`` runs one episode in a single env and can record and render it. Both step
-through ``exoped_env.rollout``, the one episode loop.
+through ``exoped_env.envs.rollout``, the one episode loop.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 
-from exoped_env.rollout import Act, Step, TickLog, rollout
+from exoped_env.envs.rollout import Act, Step, TickLog, rollout
 
 #: Metric -> (unit, description), in table order.
 METRICS: dict[str, tuple[str, str]] = {
@@ -145,7 +145,7 @@ class EpisodeMeter:
         self.terminated[done] = np.asarray(terminated)[done]
 
     def observe(self, step: Step) -> None:
-        """One step of ``exoped_env.rollout``: ``add`` its live envs, ``end`` those done."""
+        """One step of ``exoped_env.envs.rollout``: ``add`` its live envs, ``end`` those done."""
         self.add(step.live, step.reward, step.info)
         self.end(step.done, step.terminated)
 
@@ -187,7 +187,7 @@ class EpisodeMeter:
 
 
 def acting(policy: Any, deterministic: bool = True) -> Act:
-    """``policy``'s SB3 ``predict`` as ``exoped_env.rollout``'s ``act``."""
+    """``policy``'s SB3 ``predict`` as ``exoped_env.envs.rollout``'s ``act``."""
 
     def act(observation: np.ndarray, starts: np.ndarray) -> np.ndarray:
         return policy.predict(observation, episode_start=starts, deterministic=deterministic)[0]

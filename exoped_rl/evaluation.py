@@ -23,7 +23,8 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 
-from exoped_rl.config import ConfigError, check_env_kwargs
+from exoped_rl.config.env_kwargs import check_env_kwargs
+from exoped_rl.config.validation import ConfigError
 from exoped_rl.episodes import (  # noqa: F401  (run_episode, EpisodeResult: re-exported)
     METRICS,
     EpisodeResult,
@@ -339,8 +340,8 @@ def write_plots(
     policies: Sequence[LoadedPolicy] = (),
 ) -> list[Path]:
     """The paper's figures for episode 0 of every policy, overlaid (Figs. 14-21 style)."""
-    from exoped_env import plots
-    from exoped_env.core.gait import JOINTS
+    from exoped_env.core.gait_sample import JOINTS
+    from exoped_rl import plots
 
     if not traces:
         return []

@@ -49,9 +49,9 @@ def returns_by_command(
     """For a pilot of ``height`` (m, BMI 24), the return of each gait (rows; Ls of the
     1.75 m pilot, scaled with height as the action range is) for each held command
     (columns), each gait's mean walking speed (m/s) and the gaits as walked (N, 3)."""
-    from exoped_env.env import ExopedEnv
-    from exoped_env.face import keyword_defaults
-    from exoped_env.vector import ExopedVectorEnv
+    from exoped_env.envs.exoped import ExopedEnv
+    from exoped_env.envs.face import keyword_defaults
+    from exoped_env.envs.vector import ExopedVectorEnv
 
     defaults = keyword_defaults(ExopedEnv)
     weight, width = defaults["tracking_weight"], defaults["tracking_width"]

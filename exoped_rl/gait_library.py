@@ -33,7 +33,7 @@ def evaluate_grid(
 ) -> list[dict[str, float]]:
     """One episode of ``ticks`` of each constant gait for a pilot of ``height`` (m), all in
     one batch (``fell``: ended early; what a gait that fell measured stops with its fall)."""
-    from exoped_env.vector import ExopedVectorEnv
+    from exoped_env.envs.vector import ExopedVectorEnv
     from exoped_rl.episodes import measure
 
     n = len(gaits)

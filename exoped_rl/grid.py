@@ -21,7 +21,8 @@ from typing import Any, Literal, NamedTuple
 
 import numpy as np
 
-from exoped_rl.config import ConfigError, check_env_kwargs
+from exoped_rl.config.env_kwargs import check_env_kwargs
+from exoped_rl.config.validation import ConfigError
 from exoped_rl.episodes import METRICS, run_episodes, summarize
 
 Objective = Literal["return", "distance", "mean_speed"]
@@ -68,7 +69,7 @@ def policy_spec(step_length: float, clearance: float, step_time: float) -> str:
 
 def _cell(args: tuple[str, dict[str, Any], int | None, tuple[float, float, float], list[int]]):
     """Worker: evaluate one constant gait on the given seeds, as ``evaluate`` would."""
-    from policies import ConstantGait, GaitContext
+    from policies.baselines import ConstantGait, GaitContext
 
     env_id, kwargs, max_steps, (ls, hs, ts), seeds = args
     results = run_episodes(
@@ -97,7 +98,7 @@ def grid_search(
 ) -> GridResult:
     """Evaluate every (Ls, Hs, ts) of the grid; see the module docstring."""
     from exoped_rl.envs import make_env
-    from policies import ConstantGait, GaitContext
+    from policies.baselines import ConstantGait, GaitContext
 
     if objective not in OBJECTIVES:
         raise ConfigError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")

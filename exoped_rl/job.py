@@ -30,7 +30,8 @@ from typing import Annotated, Any, Literal, NamedTuple
 
 from pydantic import Field
 
-from exoped_rl.config import load_config, load_yaml
+from exoped_rl.config import load_config
+from exoped_rl.config.sources import load_yaml
 from exoped_rl.config.validation import Bool, Int, Section, Str, interval, validated
 
 _AT_LEAST_ONE = Annotated[Int, interval(1)]

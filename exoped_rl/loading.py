@@ -25,7 +25,10 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from exoped_rl.config import ConfigError, check_env_kwargs, config_from_dict, load_yaml
+from exoped_rl.config import config_from_dict
+from exoped_rl.config.env_kwargs import check_env_kwargs
+from exoped_rl.config.sources import load_yaml
+from exoped_rl.config.validation import ConfigError
 from policies import is_baseline, make_baseline
 
 #: keys of an SB3 model file's data that tell its algorithm: all of a row's keys, first match
@@ -163,7 +166,8 @@ def load_model(model_path: Path, observation_shape: tuple[int, ...]) -> Normaliz
     algo = detect_algorithm(model_path)
     import torch
 
-    from exoped_rl.training import ALGORITHMS, vecnormalize_path
+    from exoped_rl.algorithms import ALGORITHMS
+    from exoped_rl.run_folder import vecnormalize_path
 
     torch.set_num_threads(1)
     try:

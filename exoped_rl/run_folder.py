@@ -19,7 +19,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from exoped_rl.config import Config
+    from exoped_rl.config.schema import Config
 
 VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
 _CHECKPOINT = re.compile(r"step_(\d+)")

@@ -46,7 +46,8 @@ AUDIT = ("hip_torque_ratio", "knee_torque_ratio", "at_torque_limit", "peak_windi
 
 def find_runs(folder: Path) -> dict[str, list[Path]]:
     """Run folders under ``folder`` by env id, in seed order."""
-    from exoped_rl.config import config_from_dict, load_yaml
+    from exoped_rl.config import config_from_dict
+    from exoped_rl.config.sources import load_yaml
 
     runs: dict[str, list[tuple[int, Path]]] = {}
     for config_file in sorted(folder.glob("*/config.yaml")):
@@ -69,7 +70,8 @@ def _selected(run_dir: Path, env_id: str) -> Any:
 
 def learner_label(run_dirs: Sequence[Path]) -> str:
     """The learner of a task's runs, as the tables name it (``PPO``, ``TQC``, ...)."""
-    from exoped_rl.config import config_from_dict, load_yaml
+    from exoped_rl.config import config_from_dict
+    from exoped_rl.config.sources import load_yaml
 
     algos = {config_from_dict(load_yaml(d / "config.yaml")).algo for d in run_dirs}
     if len(algos) > 1:
@@ -273,7 +275,8 @@ def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path, learner: str 
     """Validation return against env steps and wall-clock minutes, a line per seed."""
     import matplotlib
 
-    from exoped_rl.config import config_from_dict, load_yaml
+    from exoped_rl.config import config_from_dict
+    from exoped_rl.config.sources import load_yaml
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -59,18 +59,11 @@ from exoped_rl.callbacks import (
     SeededEvalCallback,
     WallClockLimit,
 )
-from exoped_rl.config import (
-    Config,
-    ConfigError,
-    apply_overrides,
-    config_from_dict,
-    dump_yaml,
-    load_yaml,
-    resolved,
-    to_dict,
-    validate_env,
-    with_env_kwargs,
-)
+from exoped_rl.config import config_from_dict, resolved, to_dict, with_env_kwargs
+from exoped_rl.config.env_kwargs import validate_env
+from exoped_rl.config.schema import Config
+from exoped_rl.config.sources import apply_overrides, dump_yaml, load_yaml
+from exoped_rl.config.validation import ConfigError
 from exoped_rl.provenance import package_versions
 from exoped_rl.run_folder import (
     VECNORMALIZE_SUFFIX,

@@ -16,7 +16,7 @@ from gymnasium.envs.registration import load_env_creator
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvIndices
 
-from exoped_env.vector import ExopedVectorEnv
+from exoped_env.envs.vector import ExopedVectorEnv
 
 
 def _vector_env_class(env_id: str) -> type[ExopedVectorEnv]:

@@ -26,7 +26,7 @@ and ``pilot_mass = bmi x height^2``, bit for bit), the start has no noise
 (``reset_noise_scale=0``, unless ``env_kwargs`` set it) and, for an id with a speed command,
 the command is constant for the whole test (``speed_command_range=(v, v)``, no stops): by
 default the top of the id's default range, the fastest the user may ask for. The episode loop
-is ``exoped_env.rollout.rollout``; the values come from the tick's ``info``: ``x_position``
+is ``exoped_env.envs.rollout.rollout``; the values come from the tick's ``info``: ``x_position``
 (pelvis x, m), ``winding_temperature`` (deg C), ``torque_limit`` (N m), ``fallen`` and
 ``physics_error`` (a physics error counts as a fall, as in ``exoped_rl.episodes``).
 
@@ -50,7 +50,7 @@ import gymnasium as gym
 import numpy as np
 
 from exoped_env.core.checks import check_positive
-from exoped_env.rollout import Step, rollout
+from exoped_env.envs.rollout import Step, rollout
 from exoped_rl.episodes import acting
 from exoped_rl.loading import LoadedPolicy
 

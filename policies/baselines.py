@@ -11,7 +11,7 @@ under a ``VecEnv`` the observation after a ``done`` is already the next episode'
 all entries are reset on the first call or when the number of environments changes. Time is
 counted in calls: one call per control tick of ``dt`` seconds, never the wall clock.
 
-Observation indices used here are those documented in ``exoped_env.env.ExopedEnv`` and
+Observation indices used here are those documented in ``exoped_env.envs.exoped.ExopedEnv`` and
 ``ExopedObstaclesEnv`` (scales included).
 """
 
@@ -24,12 +24,13 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from exoped_env.batch_env import BASE_OBSERVATION, N_BASE_OBS, obstacle_observation
 from exoped_env.core.actions import ActionMap, step_length_scale
-from exoped_env.core.actuators import AMBIENT_TEMPERATURE, DriveParams
 from exoped_env.core.checks import check_number, check_positive
+from exoped_env.core.drive_data import AMBIENT_TEMPERATURE, DriveParams
 from exoped_env.core.experiments import SCHEDULES, Schedule, params_at
-from exoped_env.core.gait import GaitParams
+from exoped_env.core.gait_params import GaitParams
+from exoped_env.sim.observations import BASE_OBSERVATION, N_BASE_OBS
+from exoped_env.tasks.obstacles import obstacle_observation
 
 # Observation layout: read from the env's one source, ``batch_env.BASE_OBSERVATION``.
 _OBS = BASE_OBSERVATION
@@ -228,7 +229,7 @@ class SchedulePolicy(BaselinePolicy):
     """Piecewise-constant gait parameters over time (the paper's experiments).
 
     Tick ``k`` of an episode (k = 0 first) uses the parameters in force at ``t = k * dt``,
-    as ``exoped_env.paper.gait_run`` does. After the schedule's last change its parameters
+    as ``exoped_rl.paper.gait_run`` does. After the schedule's last change its parameters
     are held until the episode ends (experiment 1 then keeps stepping in place with Ls = 0).
     """
 

@@ -11,7 +11,7 @@ import math
 import numpy as np
 
 from exoped_env.core.checks import check_number
-from exoped_env.core.gait import GaitParams
+from exoped_env.core.gait_params import GaitParams
 from policies.baselines import (
     ANKLE_SCALE,
     DEFAULT_CONSTANT_GAIT,

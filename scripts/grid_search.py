@@ -51,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.workers < 1:
         parser.error(f"--workers must be >= 1, got {args.workers}")
 
-    from exoped_rl.config import ConfigError
+    from exoped_rl.config.validation import ConfigError
     from exoped_rl.grid import describe, grid_search, parse_values, write_grid
 
     try:

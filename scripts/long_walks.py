@@ -23,7 +23,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from exoped_env.core.actions import step_length_scale  # noqa: E402
-from exoped_env.vector import ExopedVectorEnv  # noqa: E402
+from exoped_env.envs.vector import ExopedVectorEnv  # noqa: E402
 
 STEP_LENGTHS = (0.3, 0.6, 0.9)  # m, the 1.75 m pilot's (scaled with height)
 CLEARANCES = (0.05, 0.15)  # m

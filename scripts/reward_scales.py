@@ -12,8 +12,8 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from exoped_env.core.gait import GaitParams  # noqa: E402
-from exoped_env.env import ExopedEnv  # noqa: E402
+from exoped_env.core.gait_params import GaitParams
+from exoped_env.envs.exoped import ExopedEnv  # noqa: E402
 
 TERMS = ("progress", "smoothness", "effort", "heat", "overload", "slip", "fall")
 

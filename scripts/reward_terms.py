@@ -21,7 +21,7 @@ import numpy as np
 import yaml
 
 import exoped_env  # noqa: F401  (registers the ids)
-from exoped_env.rollout import Step, rollout
+from exoped_env.envs.rollout import Step, rollout
 from exoped_rl.evaluation import policy_on
 from exoped_rl.loading import resolve_policy
 

@@ -9,9 +9,7 @@ import numpy as np
 import pytest
 
 from exoped_env.core.actuators import (
-    DriveParams,
     HousingNode,
-    MotorParams,
     copper_loss,
     derated_torque_limit,
     electrical_power,
@@ -19,6 +17,7 @@ from exoped_env.core.actuators import (
     thermal_step_response,
     torque_limits,
 )
+from exoped_env.core.drive_data import DriveParams, MotorParams
 
 DRIVE = DriveParams()
 KT = DRIVE.motor.torque_constant

@@ -1,6 +1,6 @@
 """The pilot's arms steady the walker and never propel it; derated drives walk slower.
 
-The arms (``exoped_env.arms``): a brake above the planned pelvis speed and a hold against
+The arms (``exoped_env.sim.arms``): a brake above the planned pelvis speed and a hold against
 moving backward, both dampers inside MuJoCo whose power is never positive, and a push along
 the planned acceleration paid from the energy the arms absorbed, never while a drive is
 derated.
@@ -14,11 +14,12 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401  (registers the ids)
-from exoped_env.arms import ArmColumns
-from exoped_env.core.actuators import DriveParams, derated_torque_limit
-from exoped_env.core.gait import GaitParams
-from exoped_env.model import build_spec
-from exoped_env.vector import ExopedVectorEnv
+from exoped_env.core.actuators import derated_torque_limit
+from exoped_env.core.drive_data import DriveParams
+from exoped_env.core.gait_params import GaitParams
+from exoped_env.envs.vector import ExopedVectorEnv
+from exoped_env.model.spec import build_spec
+from exoped_env.sim.arms import ArmColumns
 
 LIMIT, DAMPING = 120.0, 1500.0  # N, N s/m
 TICK = 0.02  # s
@@ -52,7 +53,7 @@ def _cumulative_arm_work(env_id: str, act, n: int, ticks: int, **kwargs):
     """The arms' work summed from the start (J, (ticks, n)) and the force limits (N, (n,))."""
     venv = ExopedVectorEnv(n, max_episode_steps=None, **kwargs) if env_id == "Exoped-v2" else None
     if venv is None:
-        from exoped_env.vector import ExopedObstaclesVectorEnv
+        from exoped_env.envs.vector import ExopedObstaclesVectorEnv
 
         venv = ExopedObstaclesVectorEnv(n, max_episode_steps=None, **kwargs)
     obs, _ = venv.reset(seed=3)

@@ -12,7 +12,7 @@ from conftest import FIXED_TASK
 from gymnasium.vector import AutoresetMode
 
 import exoped_env  # noqa: F401  (registers the ids)
-from exoped_env.vector import ExopedVectorEnv
+from exoped_env.envs.vector import ExopedVectorEnv
 
 IDS = ("Exoped-v2", "ExopedObstacles-v2")
 # falls come early with a high fall line, truncations with short episodes: both autoreset
@@ -220,7 +220,7 @@ def test_patients_of_different_size_run_side_by_side_as_single_envs():
 
 def test_a_patients_leg_lengths_reach_the_model_the_planner_and_the_ik():
     from exoped_env.core.kinematics import forward
-    from exoped_env.model import ModelIndex
+    from exoped_env.model.index import ModelIndex
 
     venv = ExopedVectorEnv(3, **PATIENTS)
     venv.reset(seed=1)
@@ -278,8 +278,8 @@ def test_patient_models_differ_only_in_the_fields_set_model_copies():
     import mujoco.batch as mb
 
     from exoped_env.core.body import PilotParams
-    from exoped_env.model import build_model
-    from exoped_env.physics import PATIENT_FIELDS
+    from exoped_env.model.spec import build_model
+    from exoped_env.sim.physics import PATIENT_FIELDS
 
     a = build_model(pilot=PilotParams(1.75, 75.0))
     b = build_model(pilot=PilotParams(1.55, 50.0))

@@ -9,7 +9,8 @@ import pytest
 import yaml
 
 from exoped_rl import config as cfg
-from exoped_rl.config import ConfigError, config_from_dict, load_config
+from exoped_rl.config import config_from_dict, load_config
+from exoped_rl.config.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
 CONFIGS = ROOT / "configs"

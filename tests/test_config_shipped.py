@@ -12,16 +12,9 @@ from typing import Any
 import pytest
 
 from exoped_rl.algorithms import ALGORITHMS, algorithm_kwargs
-from exoped_rl.config import (
-    config_from_dict,
-    dump_yaml,
-    env_parameters,
-    load_config,
-    load_yaml,
-    resolved,
-    resolved_env_kwargs,
-    with_env_kwargs,
-)
+from exoped_rl.config import config_from_dict, load_config, resolved, with_env_kwargs
+from exoped_rl.config.env_kwargs import env_parameters, resolved_env_kwargs
+from exoped_rl.config.sources import dump_yaml, load_yaml
 from exoped_rl.job import load_job
 
 ROOT = Path(__file__).resolve().parent.parent

@@ -177,11 +177,11 @@ def test_the_package_imports_without_gymnasium_and_the_blocker_blocks():
 
         assert exoped_env.gymnasium is None
         try:
-            import exoped_env.env  # needs gymnasium and mujoco
+            import exoped_env.envs.exoped  # needs gymnasium and mujoco
         except ImportError as error:
             assert "blocked by tests/test_core.py" in str(error), error
         else:
-            raise AssertionError("exoped_env.env imported with gymnasium blocked")
+            raise AssertionError("exoped_env.envs.exoped imported with gymnasium blocked")
         print("ok")
         """
     )

@@ -17,8 +17,9 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.core.actions import ActionMap
 from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
-from exoped_env.core.gait import GaitParams
-from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv, keyword_defaults
+from exoped_env.core.gait_params import GaitParams
+from exoped_env.envs.exoped import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv
+from exoped_env.envs.face import keyword_defaults
 
 IDS = ("Exoped-v2", "ExopedObstacles-v2")
 CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "env"

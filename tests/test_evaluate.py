@@ -16,7 +16,8 @@ import pytest
 
 import exoped_env  # noqa: F401
 from exoped_rl.config import load_config
-from exoped_rl.evaluation import METRICS, evaluate, format_table, run_episode
+from exoped_rl.episodes import METRICS, run_episode
+from exoped_rl.evaluation import evaluate, format_table
 from exoped_rl.grid import grid_search, parse_values, policy_spec
 from exoped_rl.loading import EvaluationError, detect_algorithm
 from policies import make_baseline

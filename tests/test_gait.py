@@ -7,7 +7,10 @@ import pytest
 
 from exoped_env.core import kinematics, planner
 from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
-from exoped_env.core.gait import LEFT, RIGHT, GaitGenerator, GaitParams, hip_drop
+from exoped_env.core.gait import GaitGenerator
+from exoped_env.core.gait_params import GaitParams
+from exoped_env.core.gait_sample import LEFT, RIGHT
+from exoped_env.core.stride import hip_drop
 
 THIGH, SHANK = 0.42875, 0.4305  # m: 0.245 and 0.246 of 1.75 m (Winter)
 LEG = THIGH + SHANK

@@ -9,15 +9,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from exoped_env.core import kinematics
-from exoped_env.core.gait import (
-    LEFT,
-    PARAM_RANGES,
-    RIGHT,
-    BatchGaitGenerator,
-    BatchGaitSample,
-    GaitGenerator,
-    GaitParams,
-)
+from exoped_env.core.gait import GaitGenerator
+from exoped_env.core.gait_batch import BatchGaitGenerator
+from exoped_env.core.gait_params import PARAM_RANGES, GaitParams
+from exoped_env.core.gait_sample import LEFT, RIGHT, BatchGaitSample
 
 THIGH, SHANK = 0.42875, 0.4305  # m
 DT, SUBSTEPS = 0.001, 20  # s, physics steps per control tick

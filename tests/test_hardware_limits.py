@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from exoped_env.core.actuators import DriveParams, torque_limits
+from exoped_env.core.actuators import torque_limits
+from exoped_env.core.drive_data import DriveParams
 from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_1_DURATION, params_at
-from exoped_env.core.gait import GaitParams
-from exoped_env.env import ExopedEnv
+from exoped_env.core.gait_params import GaitParams
+from exoped_env.envs.exoped import ExopedEnv
 
 DRIVE = DriveParams()
 TOLERANCE = 1e-6  # N m: round-off of the line and of MuJoCo's clamp

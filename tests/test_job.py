@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from exoped_rl.config import ConfigError, load_config
+from exoped_rl.config import load_config
+from exoped_rl.config.validation import ConfigError
 from exoped_rl.job import JobConfig, JobEvaluate, JobTrain, load_job
 
 MAIN = Path(__file__).resolve().parent.parent / "configs" / "main.yaml"

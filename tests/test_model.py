@@ -1,4 +1,4 @@
-"""Tests of exoped_env.model: anthropometry, geometry, signs, contacts and standing physics."""
+"""Tests of exoped_env.model.spec: anthropometry, geometry, signs, contacts and standing physics."""
 
 from __future__ import annotations
 
@@ -10,16 +10,11 @@ import mujoco
 import numpy as np
 import pytest
 
-from exoped_env.core.actuators import JOINT_NAMES, DriveParams
 from exoped_env.core.body import PilotParams, leg_lengths
-from exoped_env.model import (
-    ExoParams,
-    JointLimits,
-    ModelIndex,
-    build_model,
-    build_spec,
-    standing_qpos,
-)
+from exoped_env.core.drive_data import JOINT_NAMES, DriveParams
+from exoped_env.model.exo import ExoParams, JointLimits
+from exoped_env.model.index import ModelIndex, standing_qpos
+from exoped_env.model.spec import build_model, build_spec
 
 
 @pytest.fixture(scope="module")

@@ -11,18 +11,9 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from numpy.polynomial import Polynomial
 
-from exoped_env.core import planner, planner_batch
-from exoped_env.core.planner import (
-    PeakWeight,
-    peak_weight,
-    peak_weight_from_state,
-    tx_jerk,
-    tx_step,
-    tx_trajectory,
-    ty_jerk,
-    ty_step,
-    ty_trajectory,
-)
+from exoped_env.core import peak, planner, planner_batch
+from exoped_env.core.peak import PeakWeight, peak_weight, peak_weight_from_state
+from exoped_env.core.planner import tx_jerk, tx_step, tx_trajectory, ty_jerk, ty_step, ty_trajectory
 
 FIVE_8_FACTORIAL = 5 * math.factorial(8)  # 201600, eqs. (20, k) and (21)
 
@@ -655,11 +646,11 @@ def test_batched_planner_rows_do_not_depend_on_the_other_rows():
     y_peak = np.maximum(y, 0.0) + rng.uniform(-0.02, 0.2, (37, 3))
     y_final = rng.uniform(-0.05, 0.05, (37, 3))
     span = rng.uniform(0.05, 3.0, (37, 3))
-    k_all, reach_all = planner.peak_weight_batch(y, velocity, acceleration, y_peak, y_final, span)
+    k_all, reach_all = peak.peak_weight_batch(y, velocity, acceleration, y_peak, y_final, span)
     assert (k_all < 0).sum() > 20 and (~reach_all).sum() > 3
     for rows in (slice(5, 6), slice(3, 11), slice(20, 37)):
         args = (a[rows].reshape(-1) for a in (y, velocity, acceleration, y_peak, y_final, span))
-        k, reachable = planner.peak_weight_batch(*args)
+        k, reachable = peak.peak_weight_batch(*args)
         assert k.tobytes() == k_all[rows].reshape(-1).tobytes()
         np.testing.assert_array_equal(reachable, reach_all[rows].reshape(-1))
 

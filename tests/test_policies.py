@@ -12,26 +12,22 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.evaluation import evaluate_policy
 
 import exoped_env  # noqa: F401
-from exoped_env import paper
-from exoped_env.batch_env import N_BASE_OBS
 from exoped_env.core.actions import ActionMap
 from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_2, params_at
 from exoped_env.core.gait import GaitGenerator
-from policies import (
-    BASELINES,
-    ConstantGait,
-    GaitContext,
-    ObstacleAwareGait,
-    make_baseline,
-    parse_baseline,
-)
+from exoped_env.sim.observations import N_BASE_OBS
+from exoped_rl import paper
+from policies import BASELINES, make_baseline, parse_baseline
 from policies.baselines import (
     ANKLE_SCALE,
     OBS_LEFT_ANKLE_X,
     OBS_RIGHT_ANKLE_X,
     OBS_SWING,
+    ConstantGait,
+    GaitContext,
     load_gait_library,
 )
+from policies.obstacle_aware import ObstacleAwareGait
 
 ENVS = ("Exoped-v2", "ExopedObstacles-v2")
 CONTEXT = GaitContext(ActionMap(), dt=0.02, toe=0.2, heel=0.07, obstacle_depth=0.1)

@@ -9,8 +9,10 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401  (registers the ids)
-from exoped_rl.config import ConfigError, config_from_dict, load_config
-from exoped_rl.evaluation import evaluate, run_episode
+from exoped_rl.config import config_from_dict, load_config
+from exoped_rl.config.validation import ConfigError
+from exoped_rl.episodes import run_episode
+from exoped_rl.evaluation import evaluate
 from exoped_rl.loading import load_model
 from exoped_rl.residual import ResidualAction, ResidualPolicy, check_scale, compose
 from policies import make_baseline

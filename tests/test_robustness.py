@@ -31,9 +31,13 @@ from hypothesis import HealthCheck, event, example, given, settings
 from hypothesis import strategies as st
 
 import exoped_env  # noqa: F401  (registers the ids)
-from exoped_env.core.actuators import JOINT_NAMES, torque_limits
-from exoped_env.core.gait import COORDINATES, BatchGaitGenerator, GaitGenerator, GaitParams
-from exoped_env.model import ModelIndex
+from exoped_env.core.actuators import torque_limits
+from exoped_env.core.drive_data import JOINT_NAMES
+from exoped_env.core.gait import GaitGenerator
+from exoped_env.core.gait_batch import BatchGaitGenerator
+from exoped_env.core.gait_params import GaitParams
+from exoped_env.core.gait_sample import COORDINATES
+from exoped_env.model.index import ModelIndex
 from policies import make_baseline
 
 IDS = ("Exoped-v2", "ExopedObstacles-v2")

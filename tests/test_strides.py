@@ -6,7 +6,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import exoped_env  # noqa: F401
-from exoped_env.strides import aggregate_of
+from exoped_env.sim.strides import aggregate_of
 from policies import make_baseline
 
 SEED = 21

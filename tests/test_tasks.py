@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401
-from exoped_env.env import PILOT_HEIGHT_RANGE, SPEED_COMMAND_RANGE
-from exoped_env.vector import ExopedVectorEnv
+from exoped_env.envs.exoped import PILOT_HEIGHT_RANGE, SPEED_COMMAND_RANGE
+from exoped_env.envs.vector import ExopedVectorEnv
 from policies import make_baseline
 
 IDS = ["Exoped-v2", "ExopedObstacles-v2"]

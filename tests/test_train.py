@@ -17,14 +17,10 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 import train as train_cli
-from exoped_rl.config import ConfigError, load_config
-from exoped_rl.training import (
-    TrainingError,
-    TrainingInterrupted,
-    list_checkpoints,
-    resume,
-    train,
-)
+from exoped_rl.config import load_config
+from exoped_rl.config.validation import ConfigError
+from exoped_rl.run_folder import list_checkpoints
+from exoped_rl.training import TrainingError, TrainingInterrupted, resume, train
 
 ROOT = Path(__file__).resolve().parent.parent
 SMOKE = ROOT / "configs" / "smoke.yaml"

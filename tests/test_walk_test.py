@@ -12,11 +12,11 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env import WALK_TEST_MAX_EPISODE_STEPS
-from exoped_env.batch_env import CONTROL_DT
 from exoped_env.core.actions import step_length_scale
-from exoped_env.core.actuators import DriveParams
-from exoped_env.env import TEST_DURATION, ExopedWalkTestEnv
-from exoped_env.vector import ExopedWalkTestVectorEnv
+from exoped_env.core.drive_data import DriveParams
+from exoped_env.envs.exoped import TEST_DURATION, ExopedWalkTestEnv
+from exoped_env.envs.vector import ExopedWalkTestVectorEnv
+from exoped_env.sim.tick import CONTROL_DT
 from policies import make_baseline
 from policies.baselines import (
     PACING_SLOW_ABOVE,

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401
-from exoped_env.env import PILOT_HEIGHT_RANGE, SPEED_COMMAND_RANGE
+from exoped_env.envs.exoped import PILOT_HEIGHT_RANGE, SPEED_COMMAND_RANGE
 from exoped_rl.walk_tests import (
     CLINICAL_REFERENCES,
     passing_time,

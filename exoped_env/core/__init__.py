@@ -3,8 +3,8 @@
 These modules import only numpy, the standard library and each other: no Gymnasium, no MuJoCo,
 no torch. A robot controller can run the paper's planner and pattern generator on the pilot's
 leg lengths, map a policy's action to gait parameters and track the drives' heating without the
-simulation stack installed; ``exoped_env.env``, ``exoped_env.batch_env`` and ``exoped_env.model``
-build the Gymnasium environments and the MuJoCo body on top of them.
+simulation stack installed; ``exoped_env.model`` (the MuJoCo body), ``exoped_env.sim`` (the
+tick), ``exoped_env.tasks`` and ``exoped_env.envs`` (the Gymnasium faces) build on them.
 
 Modules:
 

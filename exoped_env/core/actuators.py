@@ -1,14 +1,14 @@
 """Exoped's joint drives: torque limits, current, power, housing heat, derating (plain numpy).
 
 The drive data (motor, gearhead, driver, thermal figures and their sources) are in
-``exoped_env.core.drive_data``; this module re-exports its public names, so
-``from exoped_env.core.actuators import DriveParams`` works as before.
+``exoped_env.core.drive_data``; this module computes with them.
 
-How the simulation uses this (``exoped_env.model.build_spec``): each joint is driven by MuJoCo's
-own DC motor actuator (``dcmotor``), which runs, at every physics step and inside ``mj_step``, the
-driver's PID on position and velocity setpoints (integral clamped), the voltage clamp at the
-supply voltage (which is the speed-torque line), the current limit, and a winding thermal node
-whose resistance rises with temperature. ``DriveParams.dcmotor`` gives its motor-side settings.
+How the simulation uses this (``exoped_env.model.spec.build_spec``): each joint is driven by
+MuJoCo's own DC motor actuator (``dcmotor``), which runs, at every physics step and inside
+``mj_step``, the driver's PID on position and velocity setpoints (integral clamped), the
+voltage clamp at the supply voltage (which is the speed-torque line), the current limit, and a
+winding thermal node whose resistance rises with temperature. ``DriveParams.dcmotor`` gives its
+motor-side settings.
 MuJoCo's gear is ideal (one ratio for torque and speed), so the gear efficiency eta is folded into
 an effective terminal resistance R / eta: stall torque, the speed-torque slope, the no-load speed
 and the current per joint torque are then those of the table (in the driving quadrant; braking
@@ -18,7 +18,7 @@ model stays here, in numpy, once per control tick: the housing, a second and slo
 between the winding and the ambient (``HousingNode``), and the driver's derating of the current
 limit as the winding nears its maximum temperature (``derated_torque_limit``).
 
-Sign conventions: joint torque and velocity as in the MuJoCo model (see ``exoped_env.model``);
+Sign conventions: joint torque and velocity as in the MuJoCo model (see ``exoped_env.model.spec``);
 the order of the four actuated joints is right hip, right knee, left hip, left knee.
 """
 
@@ -30,22 +30,10 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from exoped_env.core import drive_data
 from exoped_env.core.checks import check_positive
-
-# every public name of drive_data, re-exported (see __all__)
-from exoped_env.core.drive_data import AMBIENT_TEMPERATURE as AMBIENT_TEMPERATURE
-from exoped_env.core.drive_data import DEFAULT_KD as DEFAULT_KD
-from exoped_env.core.drive_data import DEFAULT_KI as DEFAULT_KI
-from exoped_env.core.drive_data import DEFAULT_KP as DEFAULT_KP
-from exoped_env.core.drive_data import JOINT_NAMES as JOINT_NAMES
-from exoped_env.core.drive_data import PHYSICS_DT as PHYSICS_DT
-from exoped_env.core.drive_data import DCMotorSettings as DCMotorSettings
-from exoped_env.core.drive_data import DriveParams as DriveParams
-from exoped_env.core.drive_data import MotorParams as MotorParams
+from exoped_env.core.drive_data import DriveParams
 
 __all__ = [
-    *drive_data.__all__,
     "HousingNode",
     "TorqueLimits",
     "copper_loss",

@@ -2,7 +2,7 @@
 
 ``PilotParams`` scales Winter's anthropometric fractions by the pilot's body height H and body
 mass M; ``leg_lengths(pilot)`` is the one source of the thigh and shank lengths (and the ankle
-height) that the MuJoCo model (``exoped_env.model``), the planner and the inverse kinematics
+height) that the MuJoCo model (``exoped_env.model.spec``), the planner and the inverse kinematics
 (``exoped_env.core.gait``, ``exoped_env.core.kinematics``) share. A controller of the real
 exoskeleton gets the pilot's leg lengths from here without MuJoCo.
 

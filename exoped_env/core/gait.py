@@ -19,8 +19,7 @@ state the last one ended in.
 :class:`GaitGenerator` is its N = 1 case with a scalar face. Plain numpy: a robot controller
 can import this module as it is.
 
-The generator is split by job over these modules; this one re-exports the generator's public
-names (``from exoped_env.core.gait import GaitParams, BatchGaitGenerator`` and the rest work):
+The generator is split by job over these modules:
 
 - ``gait_params``: ``GaitParams``, ``PARAM_RANGES`` and their checks;
 - ``gait_sample``: ``COORDINATES``, ``JOINTS``, ``RIGHT``/``LEFT``, ``GaitSample``,
@@ -41,37 +40,13 @@ import numpy as np
 
 from exoped_env.core.checks import check_positive
 from exoped_env.core.gait_batch import BatchGaitGenerator
-from exoped_env.core.gait_params import PARAM_RANGES, PARAM_UNITS, GaitParams, check_gait_params
+from exoped_env.core.gait_params import GaitParams
 from exoped_env.core.gait_sample import (
-    COORDINATES,
-    JOINTS,
-    LEFT,
-    RIGHT,
-    BatchGaitSample,
     GaitSample,
-    joint_angles,
 )
 from exoped_env.core.gait_state import DEFAULT_MIN_REMAINING, PeakMode
-from exoped_env.core.stride import hip_drop
 
-__all__ = [
-    "COORDINATES",
-    "DEFAULT_MIN_REMAINING",
-    "JOINTS",
-    "LEFT",
-    "PARAM_RANGES",
-    "PARAM_UNITS",
-    "RIGHT",
-    "BatchGaitGenerator",
-    "BatchGaitSample",
-    "GaitGenerator",
-    "GaitParams",
-    "GaitSample",
-    "PeakMode",
-    "check_gait_params",
-    "hip_drop",
-    "joint_angles",
-]
+__all__ = ["GaitGenerator"]
 
 
 class _FirstEnv:

@@ -23,8 +23,7 @@ shape ``(3,)`` or ``(..., 3)``; every other argument broadcasts against the batc
 ``state.shape[:-1]``. SI units: m, m/s, m/s^2, s; ``k`` in m/s^6 (eq. 14).
 
 The peak weight k (eq. 20 and the exact search) is in ``exoped_env.core.peak`` and the gait
-generator's batched kernels in ``exoped_env.core.planner_batch``; this module re-exports the
-peak weight's public names, so ``planner.peak_weight`` and the others work as before.
+generator's batched kernels in ``exoped_env.core.planner_batch``.
 """
 
 from __future__ import annotations
@@ -32,19 +31,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from exoped_env.core import peak
 from exoped_env.core.checks import check_array
 from exoped_env.core.minimum_jerk import BUMP_WEIGHT, STATE_BASIS, check_state, combine, horner
 
-# every public name of peak, re-exported (see __all__)
-from exoped_env.core.peak import PeakWeight as PeakWeight
-from exoped_env.core.peak import paper_peak_weight as paper_peak_weight
-from exoped_env.core.peak import peak_weight as peak_weight
-from exoped_env.core.peak import peak_weight_batch as peak_weight_batch
-from exoped_env.core.peak import peak_weight_from_state as peak_weight_from_state
-
 __all__ = [
-    *peak.__all__,
     "trajectory",
     "tx_jerk",
     "tx_step",

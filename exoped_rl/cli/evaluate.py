@@ -110,7 +110,8 @@ def main(argv: list[str] | None = None) -> int:
     if args.protocol != "episodes" and args.video:
         parser.error(f"--video does not apply to --protocol {args.protocol}")
 
-    from exoped_rl.config import ConfigError, load_yaml, parse_override
+    from exoped_rl.config.sources import load_yaml, parse_override
+    from exoped_rl.config.validation import ConfigError
 
     try:
         kwargs = None
@@ -126,7 +127,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
 
-    from exoped_rl.evaluation import EvaluationError, evaluate
+    from exoped_rl.evaluation import evaluate
+    from exoped_rl.loading import EvaluationError
 
     if args.protocol != "episodes":
         return _protocol(args, kwargs)
@@ -212,7 +214,7 @@ def add_protocol_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _protocol(args: argparse.Namespace, kwargs: dict | None) -> int:
     """Run ``args.protocol`` for the policies; print the table and the wall-clock."""
-    from exoped_rl.config import ConfigError
+    from exoped_rl.config.validation import ConfigError
     from exoped_rl.loading import EvaluationError
     from exoped_rl.walk_tests import evaluate_protocol
 

@@ -37,9 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     command = [sys.executable, *sys.argv] if argv is None else ["scripts/main_job.py", *argv]
 
-    from exoped_rl.config import ConfigError
-    from exoped_rl.evaluation import EvaluationError
+    from exoped_rl.config.validation import ConfigError
     from exoped_rl.job import run_job
+    from exoped_rl.loading import EvaluationError
     from exoped_rl.training import TrainingError, TrainingInterrupted, interrupt_on_sigterm
 
     interrupt_on_sigterm()

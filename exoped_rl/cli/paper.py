@@ -3,7 +3,7 @@
     python reproduce_paper.py [--out figures/paper] [--height 1.75] [--simulate]
 
 Figs. 10-13 (T_x and T_y, fixed and changing boundary conditions; Fig. 13's unstated changes
-are ours, see ``exoped_env.paper.FIG13_CHANGES``), Figs. 14-16 (experiment 1: parameters, x
+are ours, see ``exoped_rl.paper.FIG13_CHANGES``), Figs. 14-16 (experiment 1: parameters, x
 and y of the joints), Figs. 21-23 (experiment 2, values chosen in
 ``exoped_env.core.experiments``) and the planned joint angles of both experiments. The leg
 lengths come from the pilot model (Winter's anthropometric fractions of the height).
@@ -20,9 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from exoped_env import paper, plots
 from exoped_env.core.body import PilotParams, leg_lengths
-from exoped_env.core.gait import JOINTS, GaitGenerator
+from exoped_env.core.gait import GaitGenerator
+from exoped_env.core.gait_sample import JOINTS
+from exoped_rl import paper, plots
 
 
 def reproduce(out: Path, height: float = 1.75) -> list[Path]:

@@ -46,7 +46,8 @@ def main(argv: list[str] | None = None) -> int:
     overrides = list(args.overrides) + (["train.progress_bar=false"] if args.no_progress else [])
     command = [sys.executable, *sys.argv] if argv is None else ["train.py", *argv]
 
-    from exoped_rl.config import ConfigError, load_config
+    from exoped_rl.config import load_config
+    from exoped_rl.config.validation import ConfigError
 
     try:
         config = None if args.config is None else load_config(args.config, overrides)

@@ -26,7 +26,7 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from exoped_env.physics import BatchPhysics
+from exoped_env.sim.physics import BatchPhysics
 
 
 class ArmColumns(NamedTuple):

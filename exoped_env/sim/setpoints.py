@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 
 from exoped_env.core.actions import ActionMap
-from exoped_env.core.gait import BatchGaitGenerator
+from exoped_env.core.gait_batch import BatchGaitGenerator
 
 
 class Plan(NamedTuple):

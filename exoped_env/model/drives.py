@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import mujoco
 
-from exoped_env.core.actuators import DCMotorSettings
+from exoped_env.core.drive_data import DCMotorSettings
 
 _POS_VEL_INPUT = 3  # dcmotor input signature "pos vel" (mjINPUT_POS | mjINPUT_VEL)
 
@@ -35,7 +35,7 @@ def add_drive(spec: mujoco.MjSpec, joint: str, drive: DCMotorSettings | None) ->
 
 def add_arms(spec: mujoco.MjSpec, limit: float, damping: float) -> None:
     """The pilot's arms on the bars: two actuators on the pelvis' horizontal slide (root_x)
-    and the sensors of their power (``exoped_env.arms`` sets their controls).
+    and the sensors of their power (``exoped_env.sim.arms`` sets their controls).
 
     - "arm_brake": a damper towards a reference speed, evaluated in every physics step:
       force = ctrl - damping * xdot with ctrl = damping * (reference speed), clipped to

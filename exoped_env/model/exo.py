@@ -34,7 +34,7 @@ class ExoParams:
     heel_fraction: float = 0.25  # of the foot length behind the ankle (the rest is in front)
     # Of the foot length from the heel: where the rigid sole (foot plate) ends, at the metatarsal
     # heads (the ball of the foot); the toes beyond it bend and carry no floor load
-    # (``exoped_env.model_body``).
+    # (``exoped_env.model.body``).
     sole_fraction: float = 0.725
 
     def __post_init__(self) -> None:

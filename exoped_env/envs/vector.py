@@ -17,11 +17,12 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from exoped_env.batch_env import OBS_LIMIT, ExopedBatch
 from exoped_env.core.checks import check_integer
-from exoped_env.env import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv
-from exoped_env.face import check_decision, episode_tick_limit, make_core
-from exoped_env.strides import run_strides
+from exoped_env.envs.exoped import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv
+from exoped_env.envs.face import check_decision, episode_tick_limit, make_core
+from exoped_env.sim.observations import OBS_LIMIT
+from exoped_env.sim.strides import run_strides
+from exoped_env.sim.tick import ExopedBatch
 
 __all__ = ["ExopedObstaclesVectorEnv", "ExopedVectorEnv", "ExopedWalkTestVectorEnv"]
 

@@ -12,8 +12,8 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from exoped_env.core.actuators import JOINT_NAMES
-from exoped_env.model_ground import OBSTACLE_PARK_X
+from exoped_env.core.drive_data import JOINT_NAMES
+from exoped_env.model.ground import OBSTACLE_PARK_X
 
 __all__ = ["ModelIndex", "standing_qpos"]
 

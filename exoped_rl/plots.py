@@ -15,7 +15,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from exoped_env.core.gait import COORDINATES, JOINTS  # noqa: E402
+from exoped_env.core.gait_sample import COORDINATES, JOINTS
 
 _DPI = 120
 _LINESTYLES = ("-", "--", "-.", ":")

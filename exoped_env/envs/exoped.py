@@ -2,8 +2,8 @@
 
 The tasks' classes: their specifications (the class docstrings) and keyword arguments with
 their defaults. ``ExopedEnv`` and ``ExopedObstaclesEnv`` are single-env faces
-(``exoped_env.face``) over ``ExopedBatch`` with one env: the tick itself (planner, drives,
-physics, rewards, observation) lives in ``exoped_env.batch_env`` and the task modules it
+(``exoped_env.envs.face``) over ``ExopedBatch`` with one env: the tick itself (planner, drives,
+physics, rewards, observation) lives in ``exoped_env.sim.tick`` and the task modules it
 names.
 """
 
@@ -11,22 +11,21 @@ from __future__ import annotations
 
 from typing import Any, ClassVar
 
-from exoped_env.batch_env import CONTROL_DT
 from exoped_env.core.actions import (
     DEFAULT_CLEARANCE_RANGE,
     DEFAULT_STEP_LENGTH_RANGE,
     DEFAULT_STEP_TIME_RANGE,
 )
-from exoped_env.core.actuators import (
+from exoped_env.core.drive_data import (
     AMBIENT_TEMPERATURE,
     DEFAULT_KD,
     DEFAULT_KI,
     DEFAULT_KP,
     PHYSICS_DT,
 )
-from exoped_env.core.gait import DEFAULT_MIN_REMAINING
-from exoped_env.face import ExopedFace, keyword_defaults, make_core
-from exoped_env.model import (
+from exoped_env.core.gait_state import DEFAULT_MIN_REMAINING
+from exoped_env.envs.face import ExopedFace, keyword_defaults, make_core
+from exoped_env.model.spec import (
     ANKLE_DAMPING,
     ANKLE_STIFFNESS,
     ARM_DAMPING,
@@ -34,6 +33,7 @@ from exoped_env.model import (
     SUPPORT_DAMPING,
     SUPPORT_STIFFNESS,
 )
+from exoped_env.sim.tick import CONTROL_DT
 
 __all__ = [
     "OBSTACLES_STEP_LENGTH_RANGE",
@@ -88,7 +88,7 @@ class ExopedEnv(ExopedFace):
     they brake it when it moves forward faster than planned, hold it against moving
     backward, and push it along its planned acceleration only with the energy they absorbed
     (and not while a drive is derated), so that they never add energy to the walk
-    (``exoped_env.arms``; ``arm_support``, each force limited to a share of body weight;
+    (``exoped_env.sim.arms``; ``arm_support``, each force limited to a share of body weight;
     ``arm_damping``). ``info["arm_work"]`` is their work each tick.
 
     ## Action Space
@@ -121,7 +121,7 @@ class ExopedEnv(ExopedFace):
     stride's ticks and returns the observation of the next stride's first tick, the sum of
     the ticks' rewards (each ``reward_<name>`` summed in ``info``), ``info["ticks"]`` (how
     many ticks ran) and the other ``info`` entries combined over the ticks as
-    ``exoped_env.strides.AGGREGATES`` says (sums, means, maxima, last values). A fall ends
+    ``exoped_env.sim.strides.AGGREGATES`` says (sums, means, maxima, last values). A fall ends
     the step at once. The episode is still 1000 ticks (20 s) of simulated time: the env
     truncates itself at ``max_episode_ticks`` ticks (default 1000), in mid-stride if need be;
     the registered step limit then counts strides and is never reached first. The ticks are

@@ -1,7 +1,7 @@
 """The four drives of N envs in the tick: setpoints in, heat, derating and audit out.
 
 MuJoCo's ``dcmotor`` actuators run the driver's PID, its voltage clamp and current limit and
-the winding's heating inside ``mj_step`` (``exoped_env.model_drives``). What MuJoCo does not
+the winding's heating inside ``mj_step`` (``exoped_env.model.drives``). What MuJoCo does not
 model runs here, once per control tick, on ``(N, ...)`` arrays: the housing's slower thermal
 node and its heat back into the winding, the heat MuJoCo's winding node counted beyond the
 driver's current limit, the driver's derating of that limit as the winding heats, and what
@@ -15,14 +15,10 @@ from typing import NamedTuple
 import mujoco
 import numpy as np
 
-from exoped_env.core.actuators import (
-    DriveParams,
-    HousingNode,
-    derated_torque_limit,
-    winding_resistance,
-)
-from exoped_env.model_index import ModelIndex
-from exoped_env.physics import BatchPhysics
+from exoped_env.core.actuators import HousingNode, derated_torque_limit, winding_resistance
+from exoped_env.core.drive_data import DriveParams
+from exoped_env.model.index import ModelIndex
+from exoped_env.sim.physics import BatchPhysics
 
 _AT_LIMIT = 1.0 - 1e-6  # a torque this close to a limit counts as at the limit
 

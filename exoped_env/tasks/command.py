@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from exoped_env.core import rewards
-from exoped_env.observations import ObsField, fields
+from exoped_env.sim.observations import ObsField, fields
 
 _DEFAULT_FILTER_TIME = 1.0  # s, of the walking speed in ``info`` when there is no command
 

@@ -1,20 +1,20 @@
 """The envs' keyword arguments as the tick's settings: reward weights, speed command, obstacles.
 
-The env classes (``exoped_env.env``) declare the keyword arguments with their defaults; this
+The env classes (``exoped_env.envs.exoped``) declare the keyword arguments with their defaults; this
 module checks the task-level ones and groups them into ``RewardWeights``, ``SpeedCommand`` and
 ``ObstacleSettings``. The rest go to ``ExopedBatch`` as they are, which checks them (the
-model's against ``exoped_env.model.MODEL_BOUNDS``).
+model's against ``exoped_env.model.spec.MODEL_BOUNDS``).
 """
 
 from __future__ import annotations
 
 from typing import Any
 
-from exoped_env.command import SpeedCommand
 from exoped_env.core.checks import check_number, check_range
 from exoped_env.core.rewards import RewardWeights
-from exoped_env.model import check_model_argument
-from exoped_env.obstacles import ObstacleSettings
+from exoped_env.model.spec import check_model_argument
+from exoped_env.tasks.command import SpeedCommand
+from exoped_env.tasks.obstacles import ObstacleSettings
 
 #: The face's own keyword arguments (rendering, the decision interface), not the tick's.
 FACE_KEYS = ("render_mode", "width", "height", "decision", "max_episode_ticks")

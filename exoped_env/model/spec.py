@@ -27,7 +27,9 @@ from typing import Any, NamedTuple
 
 import mujoco
 
-from exoped_env.core.actuators import (
+from exoped_env.core.body import PilotParams
+from exoped_env.core.checks import check_number, check_positive
+from exoped_env.core.drive_data import (
     AMBIENT_TEMPERATURE,
     DEFAULT_KD,
     DEFAULT_KI,
@@ -36,13 +38,10 @@ from exoped_env.core.actuators import (
     PHYSICS_DT,
     DriveParams,
 )
-from exoped_env.core.body import PilotParams
-from exoped_env.core.checks import check_number, check_positive
-from exoped_env.model_body import add_leg, add_torso
-from exoped_env.model_drives import add_arms, add_drive
-from exoped_env.model_exo import ExoParams, JointLimits
-from exoped_env.model_ground import add_floor, add_obstacles
-from exoped_env.model_index import ModelIndex, standing_qpos
+from exoped_env.model.body import add_leg, add_torso
+from exoped_env.model.drives import add_arms, add_drive
+from exoped_env.model.exo import ExoParams, JointLimits
+from exoped_env.model.ground import add_floor, add_obstacles
 
 __all__ = [
     "ANKLE_DAMPING",
@@ -53,13 +52,9 @@ __all__ = [
     "SUPPORT_DAMPING",
     "SUPPORT_STIFFNESS",
     "Bound",
-    "ExoParams",
-    "JointLimits",
-    "ModelIndex",
     "build_model",
     "build_spec",
     "check_model_argument",
-    "standing_qpos",
 ]
 
 #: Default passive ankle, torso support and foot friction (the env's defaults too).

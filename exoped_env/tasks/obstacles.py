@@ -1,6 +1,6 @@
 """The obstacle task over the shared tick: a course of boxes per env, its trips and readings.
 
-Boxes lie across the path of each env (the model's mocap obstacles, ``exoped_env.model_ground``)
+Boxes lie across the path of each env (the model's mocap obstacles, ``exoped_env.model.ground``)
 and are recycled ahead as the walker passes them. Contact sensors per leg and obstacle find
 frontal contacts in every physics step: a trip, counted once per leg, obstacle and stride and
 paid for with ``reward_trip``. The observation gains, for the next obstacles ahead, the
@@ -14,9 +14,9 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from exoped_env.model_index import ModelIndex
-from exoped_env.observations import N_BASE_OBS, ObsField, fields
-from exoped_env.physics import BatchPhysics
+from exoped_env.model.index import ModelIndex
+from exoped_env.sim.observations import N_BASE_OBS, ObsField, fields
+from exoped_env.sim.physics import BatchPhysics
 
 _SENSOR_RANGE = 3.0  # m, how far ahead the terrain sensor sees obstacles
 _FRONTAL_NORMAL = 0.5  # |x| of a contact normal above which an obstacle contact is frontal

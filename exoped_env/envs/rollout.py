@@ -2,7 +2,7 @@
 
 Every driver of the envs runs its episodes through ``rollout``: evaluation and the grid
 searches (``exoped_rl.episodes``), the gait library's build and the paper's simulated
-experiments (``exoped_env.paper``). It takes a single env (``gym.make``) or an Exoped vector
+experiments (``exoped_rl.paper``). It takes a single env (``gym.make``) or an Exoped vector
 env (``gym.make_vec``) and hands every step to an observer as a ``Step`` of ``(N, ...)``
 arrays, a single env's values with a leading axis of one, so that one observer serves both.
 The policy sees the observations as the env gives them: one ``(n_obs,)`` observation from a

@@ -1,8 +1,8 @@
 """The observation's structure: one source of every entry's name, slice, unit and scale.
 
 The level-walking entries come first (``BASE_OBSERVATION``); the obstacle task
-(``exoped_env.obstacles``), the speed command (``exoped_env.command``) and the walk test's
-clock (``elapsed_time_observation``) append theirs, and the pilot's size comes last. The
+(``exoped_env.tasks.obstacles``), the speed command (``exoped_env.tasks.command``) and the walk
+test's clock (``elapsed_time_observation``) append theirs, and the pilot's size comes last. The
 env, the baselines, evaluation and the docs read the layout from
 ``env.observation_structure``; the tick fills each entry with value / scale, clipped to
 [-OBS_LIMIT, OBS_LIMIT].

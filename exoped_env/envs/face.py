@@ -1,11 +1,11 @@
 """A batch of one as a ``gymnasium.Env``: the face every single Exoped env shares.
 
 The tick itself (planner, drives, physics, rewards, observation) runs in
-``exoped_env.batch_env.ExopedBatch`` with one env; this face checks the action, keeps the
+``exoped_env.sim.tick.ExopedBatch`` with one env; this face checks the action, keeps the
 simulation's ``MjData`` in step with the batch both ways, renders this episode's patient and
 pickles without its renderer. ``make_core`` builds the tick from an env class's keyword
 arguments, for the single env and the vector envs alike. The tasks' classes, with their
-specifications and keyword arguments, are in ``exoped_env.env``.
+specifications and keyword arguments, are in ``exoped_env.envs.exoped``.
 """
 
 from __future__ import annotations
@@ -18,11 +18,12 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
-from exoped_env.arguments import FACE_KEYS, tick_arguments
-from exoped_env.batch_env import OBS_LIMIT, ExopedBatch
 from exoped_env.core.checks import check_integer, check_number
 from exoped_env.core.gait import GaitGenerator
-from exoped_env.strides import DECISIONS, run_strides
+from exoped_env.envs.arguments import FACE_KEYS, tick_arguments
+from exoped_env.sim.observations import OBS_LIMIT
+from exoped_env.sim.strides import DECISIONS, run_strides
+from exoped_env.sim.tick import ExopedBatch
 
 # what a user may write into env.data between ticks (state, pushes, forces); it reaches the
 # simulation at the next step or reset
@@ -249,7 +250,7 @@ def keyword_defaults(cls: type[ExopedFace] | None = None) -> dict[str, Any]:
     """Every keyword argument of an exoped env class (its bases' included) with its default
     (``cls`` None: ``ExopedEnv``)."""
     if cls is None:
-        from exoped_env.env import ExopedEnv as cls
+        from exoped_env.envs.exoped import ExopedEnv as cls
     out: dict[str, Any] = {}
     for klass in reversed(cls.__mro__):
         if isinstance(klass, type) and issubclass(klass, ExopedFace) and "__init__" in vars(klass):

@@ -3,19 +3,20 @@
 Every Exoped task walks: the base observation (joints, torso, pelvis, gait phase and
 parameters, ankles, winding temperatures), the reward terms of ``exoped_env.core.rewards``
 (progress, smoothness, effort, heat, overload, slip, fall) and the end of an episode on a
-fall. The speed command and the obstacle course add theirs (``exoped_env.command``,
-``exoped_env.obstacles``).
+fall. The speed command and the obstacle course add theirs (``exoped_env.tasks.command``,
+``exoped_env.tasks.obstacles``).
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from exoped_env.core.gait import RIGHT, BatchGaitGenerator
+from exoped_env.core.gait_batch import BatchGaitGenerator
+from exoped_env.core.gait_sample import RIGHT
 from exoped_env.core.rewards import RewardWeights, reward_terms
-from exoped_env.model_index import ModelIndex
-from exoped_env.observations import ObsField
-from exoped_env.physics import BatchPhysics
+from exoped_env.model.index import ModelIndex
+from exoped_env.sim.observations import ObsField
+from exoped_env.sim.physics import BatchPhysics
 
 _TOUCH_FORCE = 1.0  # N: a sole half touches the ground above this normal force
 _SLIP_DEADBAND = 0.01  # m/s: slower sliding is the soft contact's creep, not slip

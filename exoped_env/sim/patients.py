@@ -2,7 +2,7 @@
 
 Unless ``pilot_height`` fixes one pilot, every reset draws a patient per env (height uniform in
 its range, mass from a uniform body mass index) and compiles that patient's model from the one
-spec recipe (``exoped_env.model.build_spec`` with the env's arguments), which the simulation,
+spec recipe (``exoped_env.model.spec.build_spec`` with the env's arguments), which the simulation,
 the planner's leg lengths and the inverse kinematics then share.
 """
 
@@ -17,7 +17,8 @@ import numpy as np
 from exoped_env.core.actions import step_length_scale
 from exoped_env.core.body import PilotParams
 from exoped_env.core.checks import check_number, check_range
-from exoped_env.model import ModelIndex, build_spec, standing_qpos
+from exoped_env.model.index import ModelIndex, standing_qpos
+from exoped_env.model.spec import build_spec
 
 _GRAVITY = 9.81  # m/s^2, for the arms' push limit (a share of body weight)
 _MASS_RANGE = (40.0, 150.0)  # kg, of any pilot

@@ -1,7 +1,7 @@
 """The rigid bodies of the MuJoCo model: the pilot's torso and legs, each with its exo part.
 
 Every body's mass and inertia combine the pilot's segment (``exoped_env.core.body.PilotParams``,
-Winter's fractions) with the exoskeleton's part on it (``exoped_env.model_exo.ExoParams``);
+Winter's fractions) with the exoskeleton's part on it (``exoped_env.model.exo.ExoParams``);
 ``exoped_env.core.body.leg_lengths`` gives the thigh and shank lengths that the model and the
 planner / inverse kinematics share. The standing hip (greater trochanter) height is thigh +
 shank + ankle height = 0.530 H, as in Winter's Fig. 4.1; the hip joint centre is put at the
@@ -47,10 +47,10 @@ from typing import Any
 
 import mujoco
 
-from exoped_env.core.actuators import DriveParams
 from exoped_env.core.body import PilotParams, leg_lengths
-from exoped_env.model_exo import ExoParams, JointLimits
-from exoped_env.model_ground import FLOOR_BIT, OBSTACLE_BIT, geom_friction
+from exoped_env.core.drive_data import DriveParams
+from exoped_env.model.exo import ExoParams, JointLimits
+from exoped_env.model.ground import FLOOR_BIT, OBSTACLE_BIT, geom_friction
 
 # Visual-only sizes (m): they have no mass and no contact.
 _TRUNK_RADIUS = 0.12

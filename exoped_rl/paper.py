@@ -11,9 +11,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from exoped_env.core import planner
+from exoped_env.core import peak, planner
 from exoped_env.core.experiments import SCHEDULES, params_at
-from exoped_env.core.gait import GaitGenerator, GaitSample
+from exoped_env.core.gait import GaitGenerator
+from exoped_env.core.gait_sample import GaitSample
 
 FIGURE_DT = 0.001  # s, step of the closed-loop planner runs
 
@@ -89,10 +90,10 @@ def ty_run(changes: bool, method: str = "exact", dt: float = FIGURE_DT) -> Plann
         remaining = max(t_f - t, 0.0)
         if index not in solved:
             if method == "paper":
-                solved[index] = float(planner.peak_weight(t_f, 0.0, y_peak, y_final, "paper"))
+                solved[index] = float(peak.peak_weight(t_f, 0.0, y_peak, y_final, "paper"))
             elif index == 0 or state[1] > 0.0:  # before the peak: re-solve from the state
                 solved[index] = float(
-                    planner.peak_weight_from_state(state, y_peak, y_final, remaining).k
+                    peak.peak_weight_from_state(state, y_peak, y_final, remaining).k
                 )
             else:  # past the peak: keep k, as the gait generator does
                 solved[index] = solved[index - 1]
@@ -179,7 +180,7 @@ def simulate_experiment(experiment: str, **env_kwargs) -> SimulatedRun:
     import gymnasium as gym
 
     import exoped_env  # noqa: F401  (registers the ids)
-    from exoped_env.rollout import Step, TickLog, rollout
+    from exoped_env.envs.rollout import Step, TickLog, rollout
 
     schedule, duration = SCHEDULES[experiment]
     env = gym.make("Exoped-v2", **{**PAPER_TASK, **env_kwargs})

@@ -23,20 +23,17 @@ from typing import Any, NamedTuple
 import mujoco
 import numpy as np
 
-from exoped_env.arms import bind_arms
-from exoped_env.command import CommandTracker, SpeedCommand, command_observation
 from exoped_env.core.actions import ActionMap
-from exoped_env.core.actuators import DriveParams
 from exoped_env.core.checks import check_number
-from exoped_env.core.gait import BatchGaitGenerator
+from exoped_env.core.drive_data import DriveParams
+from exoped_env.core.gait_batch import BatchGaitGenerator
 from exoped_env.core.rewards import RewardWeights
-from exoped_env.drives import Drives
-from exoped_env.model import ModelIndex, check_model_argument
-from exoped_env.observations import (
+from exoped_env.model.index import ModelIndex
+from exoped_env.model.spec import check_model_argument
+from exoped_env.sim.arms import bind_arms
+from exoped_env.sim.drives import Drives
+from exoped_env.sim.observations import (
     BASE_OBSERVATION,
-    N_BASE_OBS,
-    OBS_LIMIT,
-    TEMPERATURE_SCALE,
     ObsField,
     elapsed_time_observation,
     inverse_scale,
@@ -44,32 +41,23 @@ from exoped_env.observations import (
     pilot_observation,
     size,
 )
-from exoped_env.obstacles import (
+from exoped_env.sim.patients import Patients, check_pilot
+from exoped_env.sim.physics import BatchPhysics
+from exoped_env.sim.setpoints import PARAMETER_UPDATES, Setpoints
+from exoped_env.tasks.command import CommandTracker, SpeedCommand, command_observation
+from exoped_env.tasks.obstacles import (
     ObstacleCourse,
     ObstacleSettings,
     add_trip_sensors,
     obstacle_observation,
 )
-from exoped_env.patients import Patients, check_pilot
-from exoped_env.physics import BatchPhysics
-from exoped_env.setpoints import PARAMETER_UPDATES, Setpoints
-from exoped_env.walking import LevelWalking
+from exoped_env.tasks.walking import LevelWalking
 
 __all__ = [
-    "BASE_OBSERVATION",
     "CONTROL_DT",
-    "N_BASE_OBS",
-    "OBS_LIMIT",
-    "TEMPERATURE_SCALE",
     "ExopedBatch",
-    "ObsField",
-    "ObstacleSettings",
-    "SpeedCommand",
     "StepResult",
     "TickRecord",
-    "command_observation",
-    "obstacle_observation",
-    "pilot_observation",
 ]
 
 CONTROL_DT = 0.02  # s, default control tick (50 Hz)
@@ -141,7 +129,7 @@ def _substeps(physics_dt: float, control_dt: float) -> int:
 
 
 class ExopedBatch:
-    """N Exoped envs stepped together; see ``exoped_env.env.ExopedEnv`` for the specification.
+    """N Exoped envs stepped together; ``exoped_env.envs.exoped.ExopedEnv`` specifies them.
 
     The keyword arguments are the env's (``ExopedEnv``, whose signature holds their defaults;
     ``env.make_core`` fills them in), plus ``n_envs``, ``nthread``, the reward ``weights`` and,
