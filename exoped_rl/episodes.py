@@ -153,7 +153,8 @@ class EpisodeMeter:
     def of(cls, env: Any) -> EpisodeMeter:
         """A meter for the envs of ``env`` (a single env: N = 1, or an Exoped vector env)."""
         core = env.unwrapped.core
-        return cls(core.n_envs, core.dt, core.drive.continuous_torque, core.command is not None)
+        commanded = core.tasks["command"].settings.commanded
+        return cls(core.n_envs, core.dt, core.drive.continuous_torque, commanded)
 
     def results(self, seeds: Sequence[int]) -> list[EpisodeResult]:
         s = self.sums

@@ -147,8 +147,8 @@ class ExopedVecEnv(VecEnv):
             if hasattr(owner, name):
                 return getattr(owner, name)
         if name == "obstacle_depth":  # the level task has none
-            obstacles = self.venv.core.obstacles
-            return None if obstacles is None else obstacles.depth
+            obstacles = self.venv.core.tasks.get("obstacles")
+            return None if obstacles is None else obstacles.settings.obstacle_depth
         if name == "index":
             return self.venv.core.index
         raise AttributeError(f"Exoped envs have no attribute {name!r}")

@@ -105,7 +105,8 @@ def test_make_vec_passes_env_kwargs_and_the_registered_time_limit():
     venv = gym.make_vec("ExopedObstacles-v2", num_envs=3, n_obstacles=4, nthread=1)
     u = venv.unwrapped
     assert u.num_envs == 3 and u.max_episode_steps == 1000
-    assert u.core.obstacles.n_obstacles == 4 and u.core.physics.nthread == 1
+    assert u.core.tasks["obstacles"].settings.n_obstacles == 4
+    assert u.core.physics.nthread == 1
     # 25 base + 4 obstacle + 2 command + 2 pilot entries
     assert venv.observation_space.shape == (3, 33) and venv.action_space.shape == (3, 3)
     with pytest.raises(TypeError, match="not_an_argument"):

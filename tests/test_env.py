@@ -1,9 +1,11 @@
 """Exoped-v2 and ExopedObstacles-v2: API conformance, physics of the paper's gaits, bad input."""
 
+import ast
 import os
 import pickle
 import warnings
 from pathlib import Path
+from typing import Any
 
 import gymnasium as gym
 import mujoco
@@ -405,3 +407,38 @@ def test_smoothness_penalty_has_no_flat_region():
     expected = -0.01 * np.log1p(jerk_sq / 10.0**2)
     assert cut["reward_smoothness"] == pytest.approx(expected)  # ...and pays for all of it
     assert cut["reward_smoothness"] < steady["reward_smoothness"] < 0.0
+
+
+def _arguments_table(cls: type) -> dict[str, Any]:
+    """The defaults of the ``## Arguments`` table of an env class's docstring, by argument."""
+    section = cls.__doc__.split("## Arguments", 1)[1].split("\n    ## ", 1)[0]
+    rows = {}
+    for line in section.splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) != 4 or cells[0] in ("argument", "---"):
+            continue
+        names = [n.strip() for n in cells[0].split(",")]
+        values = ast.literal_eval(f"({cells[1]},)")
+        assert len(values) == len(names), f"{cls.__name__}: row {line.strip()!r}"
+        rows.update(zip(names, values, strict=True))
+    return rows
+
+
+def _same(a: Any, b: Any) -> bool:
+    if isinstance(a, (tuple, list)) and isinstance(b, (tuple, list)):
+        return len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    return a == b and type(a) is not bool or a is b
+
+
+@pytest.mark.parametrize("cls", [ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv])
+def test_the_docstring_arguments_table_holds_the_signature_defaults(cls):
+    table, defaults = _arguments_table(cls), keyword_defaults(cls)
+    wrong = {
+        n: (v, defaults.get(n, "missing"))
+        for n, v in table.items()
+        if n not in defaults or not _same(v, defaults[n])
+    }
+    assert not wrong, f"{cls.__name__}'s Arguments table differs from its signature: {wrong}"
+    base = keyword_defaults(cls.__mro__[1]) if cls is not ExopedEnv else {}
+    own = {n for n, v in defaults.items() if n not in base or not _same(v, base[n])}
+    assert own <= set(table), f"{cls.__name__}'s table lacks {sorted(own - set(table))}"

@@ -7,8 +7,9 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401
-from exoped_env.envs.exoped import PILOT_HEIGHT_RANGE, SPEED_COMMAND_RANGE
+from exoped_env.envs.exoped import PILOT_HEIGHT_RANGE
 from exoped_env.envs.vector import ExopedVectorEnv
+from exoped_env.tasks.command import SpeedCommand
 from policies import make_baseline
 
 IDS = ["Exoped-v2", "ExopedObstacles-v2"]
@@ -19,7 +20,7 @@ def _episode_inputs(env: gym.Env, seed: int) -> dict[str, np.ndarray]:
     core = env.unwrapped.core
     return {
         "patient": np.array([core.pilot_height[0], core.pilot_mass[0]]),
-        "command": core.speed_command.copy(),
+        "command": core.tasks["command"].speed_command.copy(),
         "start": np.concatenate([core.physics.qpos[0], core.physics.qvel[0]]),
         "obs": obs,
     }
@@ -41,7 +42,8 @@ def test_seeds_decide_patient_command_and_start_state_in_single_and_batched_envs
     np.testing.assert_array_equal(obs[0], b["obs"])
     np.testing.assert_array_equal(obs[0], obs[2])
     np.testing.assert_array_equal(core.pilot_height[[1, 0]], [a["patient"][0], b["patient"][0]])
-    np.testing.assert_array_equal(core.speed_command[[1, 0]], [a["command"][0], b["command"][0]])
+    commands = core.tasks["command"].speed_command
+    np.testing.assert_array_equal(commands[[1, 0]], [a["command"][0], b["command"][0]])
     np.testing.assert_array_equal(
         np.concatenate([core.physics.qpos[1], core.physics.qvel[1]]), a["start"]
     )
@@ -93,14 +95,15 @@ def test_the_command_is_where_the_docstring_puts_it_and_tracking_peaks_there():
     obs, _ = env.reset(seed=0)
     core = env.unwrapped.core
     assert env.observation_space.shape == (29,)
-    assert obs[25] == pytest.approx(core.speed_command[0])  # index 25, scale 1 m/s
+    assert obs[25] == pytest.approx(core.tasks["command"].speed_command[0])  # index 25, scale 1 m/s
     assert obs[27] == pytest.approx(core.pilot_height[0])  # index 27, scale 1 m
     assert obs[28] == pytest.approx(core.pilot_mass[0] / 100.0)  # index 28, scale 100 kg
     s = env.unwrapped.observation_structure
     assert s["speed_command"].index == slice(25, 26)
     assert s["pilot_height"].index == slice(27, 28)
-    low, high = SPEED_COMMAND_RANGE
-    assert core.speed_command[0] == 0.0 or low <= core.speed_command[0] <= high
+    low, high = SpeedCommand.speed_command_range
+    command = core.tasks["command"].speed_command[0]
+    assert command == 0.0 or low <= command <= high
 
 
 #: Measured: on the obstacle course no baseline yet crosses every obstacle for both extreme
@@ -128,7 +131,7 @@ def test_each_baseline_walks_extreme_patients_at_extreme_commands(env_id, name):
         pytest.skip("obstacle_aware needs obstacles")
     low, high = PILOT_HEIGHT_RANGE
     for height in (low, high):
-        for speed in SPEED_COMMAND_RANGE:
+        for speed in SpeedCommand.speed_command_range:
             env = gym.make(
                 env_id,
                 pilot_height=height,

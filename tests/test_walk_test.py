@@ -14,9 +14,10 @@ import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env import WALK_TEST_MAX_EPISODE_STEPS
 from exoped_env.core.actions import step_length_scale
 from exoped_env.core.drive_data import DriveParams
-from exoped_env.envs.exoped import TEST_DURATION, ExopedWalkTestEnv
+from exoped_env.envs.exoped import ExopedWalkTestEnv
 from exoped_env.envs.vector import ExopedWalkTestVectorEnv
 from exoped_env.sim.tick import CONTROL_DT
+from exoped_env.tasks.walk_test import WalkTestSettings
 from policies import make_baseline
 from policies.baselines import (
     PACING_SLOW_ABOVE,
@@ -57,9 +58,10 @@ def test_layout_defaults_and_reward_without_a_speed_command():
     assert "speed_command" not in s and "walking_speed" not in s
     # the clock right after the base fields, the pilot last
     assert s["elapsed_time"].index == slice(25, 26) and s["elapsed_time"].unit == "s"
-    assert s["elapsed_time"].scale == (TEST_DURATION,)
+    assert s["elapsed_time"].scale == (WalkTestSettings.test_duration,)
     assert s["pilot_height"].index.start == 26 and s["pilot_mass"].index.start == 27
-    assert u.core.command is None and u.test_duration == TEST_DURATION == 360.0
+    assert not u.core.tasks["command"].settings.commanded
+    assert u.test_duration == WalkTestSettings.test_duration == 360.0
     env.reset(seed=0)
     _, reward, _, _, info = env.step(np.zeros(3, dtype=np.float32))
     terms = {k: v for k, v in info.items() if k.startswith("reward_")}
@@ -97,7 +99,7 @@ def test_elapsed_time_is_ticks_times_dt_and_starts_over_at_reset():
 def test_the_test_truncates_itself_at_test_duration():
     # the registered limit is the default test: 360 s of 20 ms ticks
     assert gym.spec(ID).max_episode_steps == WALK_TEST_MAX_EPISODE_STEPS == 18000
-    assert round(TEST_DURATION / CONTROL_DT) == 18000
+    assert round(WalkTestSettings.test_duration / CONTROL_DT) == 18000
     assert ExopedWalkTestEnv().test_ticks == 18000
     assert ExopedWalkTestVectorEnv(1).max_episode_steps == 18000
     # a short test ends by itself, under the registered (longer) time limit

@@ -16,7 +16,8 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401
-from exoped_env.envs.exoped import PILOT_HEIGHT_RANGE, SPEED_COMMAND_RANGE
+from exoped_env.envs.exoped import PILOT_HEIGHT_RANGE
+from exoped_env.tasks.command import SpeedCommand
 from exoped_rl.walk_tests import (
     CLINICAL_REFERENCES,
     passing_time,
@@ -54,7 +55,7 @@ def hand_log(
         pilot_height=height,
         pilot_mass=BMI * height * height,
         reset_noise_scale=0.0,
-        speed_command_range=(SPEED_COMMAND_RANGE[1],) * 2,
+        speed_command_range=(SpeedCommand.speed_command_range[1],) * 2,
         stop_probability=0.0,
     )
     env = gym.make("Exoped-v2", max_episode_steps=ticks, **{**kwargs, **env_kwargs})
@@ -94,7 +95,8 @@ def test_six_minute_walk_of_a_constant_gait_equals_its_hand_logged_episodes():
         assert r.peak_winding == log["winding"].max()
         assert r.time_hot == dt * np.count_nonzero(log["winding"] > hot) > 0.0
         assert r.lowest_torque_limit == log["limit"].min()
-        assert r.speed_command == SPEED_COMMAND_RANGE[1]  # the default: the top of the range
+        # the default: the top of the range
+        assert r.speed_command == SpeedCommand.speed_command_range[1]
         assert not r.fell and math.isnan(r.fall_time)
     assert results[0].distance != results[1].distance  # two different patients
 

@@ -13,48 +13,51 @@ import numpy as np
 
 from exoped_env.core.checks import check_number
 
+MAX_WEIGHT = 1e6  # the largest weight of any reward term
 JERK_GUARD = 1e12  # m^2/s^6: summed squared jerk is clipped here before the log (a guard only)
 
 
 @dataclass(frozen=True)
 class RewardWeights:
-    """Weights of the reward terms; each is reported as ``info["reward_<name>"]``.
+    """Weights of the level task's reward terms; each term is ``info["reward_<name>"]``.
+
+    The field names are the envs' keyword arguments (``progress_weight`` weighs
+    ``reward_progress``); the speed command's ``tracking_weight`` and the obstacle course's
+    ``trip_penalty`` belong to those tasks.
 
     Attributes:
-        progress: per m/s of mean forward pelvis velocity over the tick.
-        tracking: with a speed command (which replaces progress), at most this per tick:
-            ``exp(-((v - v_command) / width)^2)`` of the filtered walking speed v.
-        smoothness: per unit of ``log(1 + J / jerk_scale^2)``, J the mean over the tick of the
-            summed squared jerk of the six planned trajectories (m^2/s^6). The log keeps a
-            gradient at every level of jerk (no flat cap) and keeps one abrupt re-plan from
-            dwarfing an episode.
+        progress_weight: per m/s of mean forward pelvis velocity over the tick.
+        smoothness_weight: per unit of ``log(1 + J / jerk_scale^2)``, J the mean over the tick
+            of the summed squared jerk of the six planned trajectories (m^2/s^6). The log
+            keeps a gradient at every level of jerk (no flat cap) and keeps one abrupt re-plan
+            from dwarfing an episode.
         jerk_scale: m/s^3, the jerk at which the smoothness penalty starts to grow like a log.
-        effort: per W of mean electrical power of the four motors (no credit for regeneration).
-        heat: per unit of thermal budget used, summed over the four windings: (T - T_ambient)
-            / (T_max - T_ambient), 0 cold and 1 at the maximum winding temperature.
-        overload: per unit of mean squared joint torque above the continuous rating, summed
-            over the joints: max(0, mean(tau^2) / tau_continuous^2 - 1), the copper loss in
-            excess of the rated one.
-        slip: per m/s of sliding of the feet in contact with the ground (summed over feet).
+        effort_weight: per W of mean electrical power of the four motors (no credit for
+            regeneration).
+        heat_weight: per unit of thermal budget used, summed over the four windings:
+            (T - T_ambient) / (T_max - T_ambient), 0 cold and 1 at the maximum winding
+            temperature.
+        overload_weight: per unit of mean squared joint torque above the continuous rating,
+            summed over the joints: max(0, mean(tau^2) / tau_continuous^2 - 1), the copper
+            loss in excess of the rated one.
+        slip_weight: per m/s of sliding of the feet in contact with the ground (summed over
+            feet).
         fall_penalty: on the tick the pilot falls (or the physics fails).
-        trip_penalty: obstacle task, per new trip.
     """
 
-    progress: float = 1.0
-    tracking: float = 1.0
-    smoothness: float = 0.01
-    jerk_scale: float = 10.0
-    effort: float = 2e-4
-    heat: float = 0.05
-    overload: float = 0.05
-    slip: float = 2.0
+    progress_weight: float = 1.0
+    smoothness_weight: float = 0.01
+    jerk_scale: float = 10.0  # m/s^3
+    effort_weight: float = 2e-4  # per W
+    heat_weight: float = 0.05
+    overload_weight: float = 0.05
+    slip_weight: float = 2.0  # per m/s
     fall_penalty: float = 50.0
-    trip_penalty: float = 5.0
 
     def __post_init__(self) -> None:
-        for f in fields(self):
-            low = 1e-6 if f.name == "jerk_scale" else 0.0
-            weight = check_number(f"{f.name} weight", getattr(self, f.name), low, 1e6)
+        for f in fields(RewardWeights):
+            low, unit = (1e-6, "m/s^3") if f.name == "jerk_scale" else (0.0, "")
+            weight = check_number(f.name, getattr(self, f.name), low, MAX_WEIGHT, unit)
             object.__setattr__(self, f.name, weight)
 
 
@@ -105,11 +108,11 @@ def reward_terms(
 ) -> dict[str, np.ndarray]:
     """The weighted reward terms of one tick, ``(N,)`` each, by name (without ``reward_``)."""
     return {
-        "progress": w.progress * progress(x_before, x_after, dt),
-        "smoothness": w.smoothness * smoothness(jerk, w.jerk_scale),
-        "effort": -w.effort * power,
-        "heat": w.heat * heat(winding_rise, max_rise),
-        "overload": w.overload * overload(torque_sq, continuous_torque),
-        "slip": -w.slip * slip_speed,
+        "progress": w.progress_weight * progress(x_before, x_after, dt),
+        "smoothness": w.smoothness_weight * smoothness(jerk, w.jerk_scale),
+        "effort": -w.effort_weight * power,
+        "heat": w.heat_weight * heat(winding_rise, max_rise),
+        "overload": w.overload_weight * overload(torque_sq, continuous_torque),
+        "slip": -w.slip_weight * slip_speed,
         "fall": np.where(fallen, -w.fall_penalty, 0.0),
     }

@@ -1,10 +1,10 @@
 """Gymnasium environments: an agent chooses Exoped's gait parameters every control tick.
 
-The tasks' classes: their specifications (the class docstrings) and keyword arguments with
-their defaults. ``ExopedEnv`` and ``ExopedObstaclesEnv`` are single-env faces
-(``exoped_env.envs.face``) over ``ExopedBatch`` with one env: the tick itself (planner, drives,
-physics, rewards, observation) lives in ``exoped_env.sim.tick`` and the task modules it
-names.
+The envs' classes: their specifications (the class docstrings), keyword arguments with their
+defaults (read from the tasks' settings, ``exoped_env.tasks``) and the tasks each is made of.
+They are single-env faces (``exoped_env.envs.face``) over ``ExopedBatch`` with one env: the
+tick itself (planner, drives, physics, observation) lives in ``exoped_env.sim.tick``, what an
+episode asks (rewards, terminations, the task's observations) in the tasks.
 """
 
 from __future__ import annotations
@@ -24,7 +24,7 @@ from exoped_env.core.drive_data import (
     PHYSICS_DT,
 )
 from exoped_env.core.gait_state import DEFAULT_MIN_REMAINING
-from exoped_env.envs.face import ExopedFace, keyword_defaults, make_core
+from exoped_env.envs.face import ExopedFace, keyword_defaults
 from exoped_env.model.spec import (
     ANKLE_DAMPING,
     ANKLE_STIFFNESS,
@@ -33,34 +33,29 @@ from exoped_env.model.spec import (
     SUPPORT_DAMPING,
     SUPPORT_STIFFNESS,
 )
+from exoped_env.sim.task import Task
 from exoped_env.sim.tick import CONTROL_DT
+from exoped_env.tasks.command import SpeedCommand, SpeedTracking
+from exoped_env.tasks.obstacles import ObstacleCourse, ObstacleSettings
+from exoped_env.tasks.walk_test import WalkTestClock, WalkTestSettings
+from exoped_env.tasks.walking import LevelWalking, WalkingSettings
 
 __all__ = [
     "OBSTACLES_STEP_LENGTH_RANGE",
     "PILOT_BMI_RANGE",
     "PILOT_HEIGHT_RANGE",
-    "SPEED_COMMAND_RANGE",
-    "TEST_DURATION",
     "ExopedEnv",
     "ExopedObstaclesEnv",
     "ExopedWalkTestEnv",
-    "keyword_defaults",
-    "make_core",
 ]
 
 #: m, the patients' heights drawn per episode (1.55 m: 5th percentile women, 1.95 m: 99th men)
 PILOT_HEIGHT_RANGE = (1.55, 1.95)
 #: kg/m^2, their body mass index: WHO's normal weight and overweight classes
 PILOT_BMI_RANGE = (18.5, 30.0)
-#: m/s, the commanded walking speeds: the gait library walks every height band at about
-#: 0.3 m/s within 1.2x the drives' continuous rating (``docs/gait_library.md``)
-SPEED_COMMAND_RANGE = (0.1, 0.3)
 #: m, ExopedObstacles-v2's default range of Ls (reference pilot): a foot lands up to 0.5 m
 #: ahead of the other, room for the stance toe, an obstacle and the landing heel.
 OBSTACLES_STEP_LENGTH_RANGE = (0.0, 1.0)
-#: s, ExopedWalkTest-v1's test: walk as far as the drives allow in six minutes
-TEST_DURATION = 360.0
-# what a user may write into env.data between ticks (state, pushes, forces); it reaches the
 
 
 class ExopedEnv(ExopedFace):
@@ -286,6 +281,9 @@ class ExopedEnv(ExopedFace):
     - v0: initial release.
     """
 
+    #: the tasks the env is made of, in the order the tick calls them (``exoped_env.tasks``)
+    tasks: ClassVar[tuple[type[Task], ...]] = (LevelWalking, SpeedTracking)
+
     def __init__(
         self,
         *,
@@ -319,22 +317,22 @@ class ExopedEnv(ExopedFace):
         support_stiffness: float = SUPPORT_STIFFNESS,
         support_damping: float = SUPPORT_DAMPING,
         friction: float = FRICTION,
-        progress_weight: float = 1.0,
-        speed_command_range: tuple[float, float] | None = SPEED_COMMAND_RANGE,
-        speed_command_period: tuple[float, float] = (3.0, 6.0),
-        stop_probability: float = 0.2,
-        speed_filter_time: float = 1.0,
-        tracking_weight: float = 1.0,
-        tracking_width: float = 0.1,
-        smoothness_weight: float = 0.01,
-        jerk_scale: float = 10.0,
-        effort_weight: float = 2e-4,
-        heat_weight: float = 0.05,
-        overload_weight: float = 0.05,
-        slip_weight: float = 2.0,
-        fall_penalty: float = 50.0,
-        fall_height: float = 0.75,
-        max_pitch: float = 0.6,
+        progress_weight: float = WalkingSettings.progress_weight,
+        speed_command_range: tuple[float, float] | None = SpeedCommand.speed_command_range,
+        speed_command_period: tuple[float, float] = SpeedCommand.speed_command_period,
+        stop_probability: float = SpeedCommand.stop_probability,
+        speed_filter_time: float = SpeedCommand.speed_filter_time,
+        tracking_weight: float = SpeedCommand.tracking_weight,
+        tracking_width: float = SpeedCommand.tracking_width,
+        smoothness_weight: float = WalkingSettings.smoothness_weight,
+        jerk_scale: float = WalkingSettings.jerk_scale,
+        effort_weight: float = WalkingSettings.effort_weight,
+        heat_weight: float = WalkingSettings.heat_weight,
+        overload_weight: float = WalkingSettings.overload_weight,
+        slip_weight: float = WalkingSettings.slip_weight,
+        fall_penalty: float = WalkingSettings.fall_penalty,
+        fall_height: float = WalkingSettings.fall_height,
+        max_pitch: float = WalkingSettings.max_pitch,
         reset_noise_scale: float = 0.01,
     ) -> None:
         kwargs = {k: v for k, v in locals().items() if k not in ("self", "__class__")}
@@ -362,8 +360,10 @@ class ExopedObstaclesEnv(ExopedEnv):
     landing heel (0.07 m behind the ankle), about 0.37 m.
 
     ## Observation Space
-    The 25 values of ``Exoped-v2`` followed by, for each of the next ``n_obstacles_observed``
-    obstacles not yet passed by the rear foot (a terrain sensor of range 3 m):
+    ``Box(-10, 10, (33,), float64)`` at the defaults: the 25 base values of ``Exoped-v2``
+    (0-24), then, for each of the next ``n_obstacles_observed`` obstacles not yet passed by the
+    rear foot (a terrain sensor of range 3 m), the two entries below; the speed command's and
+    the pilot's entries follow (``observation_structure`` holds the layout):
 
     | index | observation | unit | scale |
     |---|---|---|---|
@@ -397,26 +397,27 @@ class ExopedObstaclesEnv(ExopedEnv):
     - v0: initial release.
     """
 
-    obstacle_course: ClassVar[bool] = True
+    tasks = (LevelWalking, ObstacleCourse, SpeedTracking)
 
     def __init__(
         self,
         *,
         step_length_range: tuple[float, float] = OBSTACLES_STEP_LENGTH_RANGE,
-        n_obstacles: int = 6,
-        obstacle_height_range: tuple[float, float] = (0.02, 0.05),
-        obstacle_spacing_range: tuple[float, float] = (1.2, 2.4),
-        first_obstacle_range: tuple[float, float] = (0.6, 1.0),
-        obstacle_depth: float = 0.1,
-        n_obstacles_observed: int = 2,
-        trip_penalty: float = 5.0,
+        n_obstacles: int = ObstacleSettings.n_obstacles,
+        obstacle_height_range: tuple[float, float] = ObstacleSettings.obstacle_height_range,
+        obstacle_spacing_range: tuple[float, float] = ObstacleSettings.obstacle_spacing_range,
+        first_obstacle_range: tuple[float, float] = ObstacleSettings.first_obstacle_range,
+        obstacle_depth: float = ObstacleSettings.obstacle_depth,
+        n_obstacles_observed: int = ObstacleSettings.n_obstacles_observed,
+        trip_penalty: float = ObstacleSettings.trip_penalty,
         **kwargs: Any,
     ) -> None:
         kwargs = {**keyword_defaults(ExopedEnv), **kwargs}
         own = {k: v for k, v in locals().items() if k not in ("self", "__class__", "kwargs")}
         kwargs.update(own)
         self._set_up(kwargs)
-        self.obstacle_depth = self.core.obstacles.depth  # m, for baselines that plan steps
+        # m, for baselines that plan steps
+        self.obstacle_depth = self.core.tasks["obstacles"].settings.obstacle_depth
 
 
 class ExopedWalkTestEnv(ExopedEnv):
@@ -478,15 +479,17 @@ class ExopedWalkTestEnv(ExopedEnv):
     - v1 (exoped 0.4): initial release, over ``Exoped-v2``'s model and drives.
     """
 
+    tasks = (LevelWalking, SpeedTracking, WalkTestClock)
+
     def __init__(
         self,
         *,
         speed_command_range: tuple[float, float] | None = None,
-        test_duration: float = TEST_DURATION,
+        test_duration: float = WalkTestSettings.test_duration,
         **kwargs: Any,
     ) -> None:
         kwargs = {**keyword_defaults(ExopedEnv), **kwargs}
         kwargs.update(speed_command_range=speed_command_range, test_duration=test_duration)
         self._set_up(kwargs)
-        self.test_duration = self.core.test_duration  # s
-        self.test_ticks = self.core.test_ticks  # the episode's length in ticks
+        self.test_duration = self.core.tasks["walk_test"].settings.test_duration  # s
+        self.test_ticks = self.core.task_ticks  # the episode's length in ticks

@@ -23,6 +23,7 @@ from exoped_env.core.gait import GaitGenerator
 from exoped_env.envs.arguments import FACE_KEYS, tick_arguments
 from exoped_env.sim.observations import OBS_LIMIT
 from exoped_env.sim.strides import DECISIONS, run_strides
+from exoped_env.sim.task import Task
 from exoped_env.sim.tick import ExopedBatch
 
 # what a user may write into env.data between ticks (state, pushes, forces); it reaches the
@@ -50,10 +51,10 @@ def episode_tick_limit(kwargs: dict[str, Any], core: ExopedBatch) -> int | None:
     limit = kwargs.get("max_episode_ticks")
     if limit is not None:
         limit = check_integer("max_episode_ticks", limit, 1)
-    elif kwargs.get("decision", "tick") == "stride" and core.test_ticks is None:
+    elif kwargs.get("decision", "tick") == "stride" and core.task_ticks is None:
         limit = DEFAULT_MAX_EPISODE_TICKS
-    if core.test_ticks is not None:
-        limit = core.test_ticks if limit is None else min(limit, core.test_ticks)
+    if core.task_ticks is not None:
+        limit = core.task_ticks if limit is None else min(limit, core.task_ticks)
     return limit
 
 
@@ -62,8 +63,8 @@ class ExopedFace(gym.Env):
     arguments in their ``__init__`` and pass them to ``_set_up``."""
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
-    #: whether the task has an obstacle course (its keyword arguments build one)
-    obstacle_course: ClassVar[bool] = False
+    #: the tasks the env is made of, in the order the tick calls them (``exoped_env.tasks``)
+    tasks: ClassVar[tuple[type[Task], ...]] = ()
 
     def _set_up(self, kwargs: dict[str, Any]) -> None:
         """Check the face's own arguments, then build the tick of one env."""
@@ -167,7 +168,7 @@ class ExopedFace(gym.Env):
 
     @property
     def last_tick(self) -> Any:
-        """What happened in the substeps of the last tick (``batch_env.TickRecord``), or None."""
+        """What happened in the substeps of the last tick (``sim.tick.TickRecord``), or None."""
         tick = self.core.last_tick
         return None if tick is None else type(tick)(*(field[0] for field in tick))
 
@@ -246,11 +247,8 @@ class ExopedFace(gym.Env):
         return state
 
 
-def keyword_defaults(cls: type[ExopedFace] | None = None) -> dict[str, Any]:
-    """Every keyword argument of an exoped env class (its bases' included) with its default
-    (``cls`` None: ``ExopedEnv``)."""
-    if cls is None:
-        from exoped_env.envs.exoped import ExopedEnv as cls
+def keyword_defaults(cls: type[ExopedFace]) -> dict[str, Any]:
+    """Every keyword argument of an exoped env class (its bases' included) with its default."""
     out: dict[str, Any] = {}
     for klass in reversed(cls.__mro__):
         if isinstance(klass, type) and issubclass(klass, ExopedFace) and "__init__" in vars(klass):
@@ -275,5 +273,5 @@ def make_core(
         raise TypeError(f"{env_cls.__name__} got unexpected keyword arguments {unknown}")
     k = {name: v for name, v in {**defaults, **kwargs}.items() if name not in FACE_KEYS}
     return ExopedBatch(
-        n_envs=n_envs, nthread=nthread, **tick_arguments(k, obstacles=env_cls.obstacle_course)
+        n_envs=n_envs, nthread=nthread, **tick_arguments(k, env_cls.tasks)
     )

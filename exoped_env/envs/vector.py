@@ -109,8 +109,8 @@ class ExopedVectorEnv(VectorEnv):
         self.index = self.core.index
         self.pilot = self.core.pilot  # the base model's pilot
         self.drive = self.core.drive
-        if self.core.obstacles is not None:  # m, for baselines that plan steps
-            self.obstacle_depth = self.core.obstacles.depth
+        if "obstacles" in self.core.tasks:  # m, for baselines that plan steps
+            self.obstacle_depth = self.core.tasks["obstacles"].settings.obstacle_depth
         self.physics = self.core.physics
         self.action_map = self.core.action_map
         self.observation_structure = self.core.observation_structure
@@ -277,9 +277,9 @@ class ExopedWalkTestVectorEnv(ExopedVectorEnv):
         **kwargs: Any,
     ) -> None:
         super().__init__(num_envs, max_episode_steps=max_episode_steps, **kwargs)
-        limit = self.core.test_ticks
+        limit = self.core.task_ticks
         if self.max_episode_steps is not None:
             limit = min(limit, self.max_episode_steps)
         self.max_episode_steps = limit
-        self.test_duration = self.core.test_duration  # s
-        self.test_ticks = self.core.test_ticks
+        self.test_duration = self.core.tasks["walk_test"].settings.test_duration  # s
+        self.test_ticks = self.core.task_ticks

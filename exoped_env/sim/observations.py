@@ -1,8 +1,7 @@
 """The observation's structure: one source of every entry's name, slice, unit and scale.
 
-The level-walking entries come first (``BASE_OBSERVATION``); the obstacle task
-(``exoped_env.tasks.obstacles``), the speed command (``exoped_env.tasks.command``) and the walk
-test's clock (``elapsed_time_observation``) append theirs, and the pilot's size comes last. The
+The level-walking entries come first (``BASE_OBSERVATION``); the other tasks of an env
+(``exoped_env.tasks``) append theirs in the env's order, and the pilot's size comes last. The
 env, the baselines, evaluation and the docs read the layout from
 ``env.observation_structure``; the tick fills each entry with value / scale, clipped to
 [-OBS_LIMIT, OBS_LIMIT].
@@ -59,12 +58,6 @@ BASE_OBSERVATION = fields(
     ]
 )
 N_BASE_OBS = size(BASE_OBSERVATION)
-
-
-def elapsed_time_observation(start: int, test_duration: float) -> dict[str, ObsField]:
-    """The walk test's clock, appended at ``start``: the time since reset over the test's
-    duration (s; the share of the test done, 0 to 1)."""
-    return fields([("elapsed_time", 1, "s", test_duration, "time since reset")], start)
 
 
 def pilot_observation(start: int) -> dict[str, ObsField]:

@@ -4,19 +4,18 @@
       -> joint setpoints (clamped to the joint limits) -> MuJoCo, N simulations in C
          (physics.py; dcmotor drives: PID, voltage and current limits, winding heating)
       -> housing thermal node and current derating (drives.py)
-      -> the tasks' observations, rewards and terminations: level walking (walking.py), the
-         speed command (command.py), the obstacle course (obstacles.py), laid out by
-         observations.py
+      -> the env's tasks (``exoped_env.tasks``, through the interface of task.py): their
+         reward terms, terminations and observation entries, laid out by observations.py
 
 Every array has a leading env axis; the single ``gym.Env`` is a batch of one, the vector envs
 are batches of N. Elementwise numpy keeps env i of a batch equal, bit for bit, to a batch of
 one fed the same actions. Per-env Python runs only on rare events (a reset, an obstacle moved
-ahead of the walker).
+ahead of the walker). The tick knows no task by name: an env passes the list it is made of.
 """
 
 from __future__ import annotations
 
-import math
+from collections.abc import Sequence
 from functools import partial
 from typing import Any, NamedTuple
 
@@ -27,31 +26,15 @@ from exoped_env.core.actions import ActionMap
 from exoped_env.core.checks import check_number
 from exoped_env.core.drive_data import DriveParams
 from exoped_env.core.gait_batch import BatchGaitGenerator
-from exoped_env.core.rewards import RewardWeights
 from exoped_env.model.index import ModelIndex
 from exoped_env.model.spec import check_model_argument
 from exoped_env.sim.arms import bind_arms
 from exoped_env.sim.drives import Drives
-from exoped_env.sim.observations import (
-    BASE_OBSERVATION,
-    ObsField,
-    elapsed_time_observation,
-    inverse_scale,
-    normalise,
-    pilot_observation,
-    size,
-)
+from exoped_env.sim.observations import inverse_scale, normalise, pilot_observation, size
 from exoped_env.sim.patients import Patients, check_pilot
 from exoped_env.sim.physics import BatchPhysics
 from exoped_env.sim.setpoints import PARAMETER_UPDATES, Setpoints
-from exoped_env.tasks.command import CommandTracker, SpeedCommand, command_observation
-from exoped_env.tasks.obstacles import (
-    ObstacleCourse,
-    ObstacleSettings,
-    add_trip_sensors,
-    obstacle_observation,
-)
-from exoped_env.tasks.walking import LevelWalking
+from exoped_env.sim.task import Task, TickOutcome
 
 __all__ = [
     "CONTROL_DT",
@@ -99,22 +82,19 @@ def _delegate(part: str, name: str, doc: str) -> property:
     return property(lambda self: getattr(getattr(self, part), name), doc=doc)
 
 
-def _layout(
-    obstacles: ObstacleSettings | None,
-    command: SpeedCommand | None,
-    test_duration: float | None = None,
-) -> dict[str, ObsField]:
-    """The observation structure: level walking, the obstacles, the command, the walk test's
-    clock, the pilot."""
-    structure = dict(BASE_OBSERVATION)
-    if obstacles is not None:
-        structure.update(obstacle_observation(obstacles.n_observed))
-    if command is not None:
-        structure.update(command_observation(size(structure)))
-    if test_duration is not None:
-        structure.update(elapsed_time_observation(size(structure), test_duration))
+def _layout(tasks: Sequence[Task]) -> dict[str, Any]:
+    """The observation structure: the tasks' entries in their order, then the pilot's."""
+    structure: dict[str, Any] = {}
+    for task in tasks:
+        structure.update(task.observation(size(structure) if structure else 0))
     structure.update(pilot_observation(size(structure)))
     return structure
+
+
+def _add_sensors(spec: mujoco.MjSpec, tasks: tuple[Task, ...]) -> None:
+    """Every task's sensors, added to a patient's model spec."""
+    for task in tasks:
+        task.add_sensors(spec)
 
 
 def _substeps(physics_dt: float, control_dt: float) -> int:
@@ -131,20 +111,20 @@ def _substeps(physics_dt: float, control_dt: float) -> int:
 class ExopedBatch:
     """N Exoped envs stepped together; ``exoped_env.envs.exoped.ExopedEnv`` specifies them.
 
-    The keyword arguments are the env's (``ExopedEnv``, whose signature holds their defaults;
-    ``env.make_core`` fills them in), plus ``n_envs``, ``nthread``, the reward ``weights`` and,
-    for the obstacle task and the user's intent, ``obstacles`` and ``command``;
-    ``test_duration`` (s, ``ExopedWalkTestEnv``) observes the time since reset on that scale
-    and sets ``test_ticks``, after which the faces truncate (None: neither).
+    ``tasks`` are the env's tasks (``exoped_env.sim.task.Task``, built from its keyword
+    arguments, not yet bound); the other keyword arguments are the env's own (its signature
+    holds their defaults; ``envs.face.make_core`` fills them in), plus ``n_envs`` and
+    ``nthread``. ``tasks`` maps each task's name to it once bound; ``task_ticks`` is the
+    fewest ticks after which a task ends an episode (None: none does), where the faces
+    truncate.
     """
 
     def __init__(
         self,
         *,
+        tasks: Sequence[Task],
         n_envs: int = 1,
         nthread: int | None = None,
-        obstacles: ObstacleSettings | None = None,
-        command: SpeedCommand | None = None,
         pilot_height: float | None,
         pilot_mass: float | None,
         pilot_height_range: tuple[float, float],
@@ -170,11 +150,7 @@ class ExopedBatch:
         support_stiffness: float,
         support_damping: float,
         friction: float,
-        weights: RewardWeights | None = None,
-        fall_height: float,
-        max_pitch: float,
         reset_noise_scale: float,
-        test_duration: float | None = None,
     ) -> None:
         physics_dt = check_model_argument("physics_dt", physics_dt)
         control_dt = check_number("control_dt", control_dt, physics_dt, 1.0, "s")
@@ -188,16 +164,17 @@ class ExopedBatch:
             raise ValueError(
                 f"parameter_updates must be one of {PARAMETER_UPDATES}, got {parameter_updates!r}"
             )
+        names = [task.name for task in tasks]
+        if not names or len(set(names)) != len(names):
+            raise ValueError(f"tasks must be one or more tasks of distinct names, got {names}")
         self._per_stride = parameter_updates == "stride"
         self.physics_dt = physics_dt
         self.dt = self.n_substeps * physics_dt
         self.action_map = ActionMap(step_length_range, clearance_range, step_time_range)
-        self.weights = RewardWeights() if weights is None else weights
         self.reset_noise_scale = check_number("reset_noise_scale", reset_noise_scale, 0.0, 0.1)
         self.drive_limits = drive_limits
         self.ambient = check_model_argument("ambient_temperature", ambient_temperature)
         self.drive = DriveParams()
-        self.obstacles, self.command = obstacles, command
         spec_kwargs = dict(
             drive=self.drive,
             ankle_stiffness=check_model_argument("ankle_stiffness", ankle_stiffness),
@@ -214,11 +191,10 @@ class ExopedBatch:
             ),
             ambient_temperature=self.ambient,
             voltage_limited=drive_limits == "full",
-            **({} if obstacles is None else obstacles.model_arguments()),
         )
-        trip_sensors = None
-        if obstacles is not None:
-            trip_sensors = partial(add_trip_sensors, n_obstacles=obstacles.n_obstacles)
+        for task in tasks:
+            spec_kwargs.update(task.model_arguments())
+
         self.patients = Patients(
             n,
             pilot_height=pilot_height,
@@ -228,7 +204,7 @@ class ExopedBatch:
             spec_kwargs=spec_kwargs,
             arm_support=check_number("arm_support", arm_support, 0.0, 0.5),
             arm_damping=check_number("arm_damping", arm_damping, 0.0, 1000.0, "1/s"),
-            add_sensors=trip_sensors,
+            add_sensors=partial(_add_sensors, tasks=tuple(tasks)),
         )
         self.model = self.patients.model
         self.index = index = ModelIndex.from_model(self.model)
@@ -241,13 +217,6 @@ class ExopedBatch:
             peak_mode=peak_mode,
             min_remaining=check_number("min_remaining", min_remaining, 0.05, 1.0, "s"),
         )
-        # the tasks over the tick, and the drives' side of it
-        self.walking = LevelWalking(
-            self.physics,
-            index,
-            fall_height=check_number("fall_height", fall_height, 0.1, 0.99),
-            max_pitch=check_number("max_pitch", max_pitch, 0.05, math.pi / 2, "rad"),
-        )
         self.drives = Drives(
             self.physics,
             index,
@@ -256,22 +225,22 @@ class ExopedBatch:
             ambient=self.ambient,
             full_limits=drive_limits == "full",
         )
-        self.tracker = CommandTracker(command, n)
-        self.course = None if obstacles is None else ObstacleCourse(obstacles, self.physics, index)
-        self.test_duration, self.test_ticks = None, None
-        if test_duration is not None:  # the walk test: whole ticks, at least one
-            duration = check_number("test_duration", test_duration, self.dt, 86400.0, "s")
-            self.test_duration = duration
-            self.test_ticks = int(round(self.test_duration / self.dt))
-        self.observation_structure = _layout(obstacles, command, self.test_duration)
+        self.observation_structure = _layout(tasks)
         self.n_obs = size(self.observation_structure)
         self._inverse_obs_scale = inverse_scale(self.observation_structure)
         self._set_up_rows()
+        self.task_list = list(tasks)
+        self.tasks = {task.name: task for task in tasks}
+        for task in tasks:
+            task.bind(self)
+        limits = [t.episode_ticks for t in tasks if t.episode_ticks is not None]
+        self.task_ticks: int | None = min(limits) if limits else None
 
     def _set_up_rows(self) -> None:
         """Per-env state and the model's addresses the tick reads."""
         n, index = self.n_envs, self.index
         self._root_x = int(index.root_qpos[0])
+        self._root_z = int(index.root_qpos[1])
         self.arms = bind_arms(self.physics, n, self.physics_dt)
         sensors = index.joint_position_sensors, index.joint_velocity_sensors, index.torque_sensors
         self._q_cols, self._qd_cols, self._tau_cols = (np.asarray(c) for c in sensors)
@@ -297,16 +266,9 @@ class ExopedBatch:
     step_length_scale = _delegate(
         "patients", "step_length_scale", "(N,): each pilot's scale of the step-length range."
     )
-    speed_command = _delegate("tracker", "speed_command", "(N,) m/s: the commands (0: none).")
-    walking_speed = _delegate("tracker", "walking_speed", "(N,) m/s: filtered pelvis speed.")
     params = _delegate("setpoints", "params", "(N, 3): the gait parameters in force.")
     torque_limit = _delegate("drives", "torque_limit", "(N, 4) N m: the derated limits.")
     housing_rise = _delegate("drives", "housing_rise", "(N, 4) K: housings above ambient.")
-
-    @property
-    def trips(self) -> np.ndarray | None:
-        """(N,) trips so far this episode (obstacle task; else None)."""
-        return None if self.course is None else self.course.trips
 
     def _use_patient(self, i: int, model: mujoco.MjModel, index: ModelIndex) -> None:
         """Env ``i`` simulates ``model`` from now on and plans for its legs."""
@@ -349,9 +311,8 @@ class ExopedBatch:
         self.drives.reset(ids)
         if self.arms is not None:
             self.arms.reset(ids)
-        if self.course is not None:
-            self.course.reset(ids, self.rngs)
-        self.tracker.reset(ids, self.rngs)
+        for task in self.task_list:
+            task.reset(ids, self.rngs)
         self.episode_ticks[ids] = 0
         self.physics.batch.forward(ids)
         obs = self._observation()
@@ -381,9 +342,7 @@ class ExopedBatch:
 
     def _row_owners(self) -> list[Any]:
         """This batch and its parts that hold per-env state (each names it in ROW_STATE)."""
-        parts = [self.setpoints, self.drives, self.tracker] + (
-            [] if self.course is None else [self.course]
-        )
+        parts = [self.setpoints, self.drives, *(t for t in self.task_list if t.ROW_STATE)]
         parts += [] if self.arms is None else [self.arms]
         return [self, *parts]
 
@@ -430,40 +389,40 @@ class ExopedBatch:
         qd = sensors[:, :, self._qd_cols]
         tau = sensors[:, :, self._tau_cols]
         drives = self.drives.after_tick(ctrl, act_before, record.act, q, qd, tau)
-        audit = {**drives.audit, **self.walking.slip(sensors, self.dt)}
+        audit = dict(drives.audit)
         if self.arms is not None:
             audit["arm_work"] = self.arms.after_tick(sensors, plan["stride"][:, -1])
 
         x_after = np.where(ok, self.physics.qpos[:, self._root_x], x_before)
-        fallen = ok & self.walking.fallen(self.patients.standing_height)
-        self.tracker.advance(self.dt, (x_after - x_before) / self.dt)
-        terms = self.walking.reward_terms(
-            self.weights,
-            dt=self.dt,
+        outcome = TickOutcome(
+            ok=ok,
+            sensors=sensors,
+            stride=plan["stride"][:, -1],
             x_before=x_before,
             x_after=x_after,
             jerk=plan["jerk"],
             audit=audit,
-            winding_rise=self.physics.act[:, self.drives.temperature_act],
-            max_rise=self.drive.motor.max_winding_temperature - self.ambient,
-            continuous_torque=self.drive.continuous_torque,
-            fallen=fallen | ~ok,
+            ids=ids,
         )
-        terms = self.tracker.add_reward(terms, self.weights.tracking)
+        terminated = ~ok
+        for task in self.task_list:
+            task.advance(outcome)
+            ends = task.terminated(outcome)
+            if ends is not None:
+                terminated = terminated | ends
+        terms: dict[str, np.ndarray] = {}
+        for task in self.task_list:
+            terms = task.reward_terms(terms, outcome, terminated)
+        for task in self.task_list:
+            task.end_tick(ids, self.rngs)
         info: dict[str, np.ndarray] = {}
-        if self.course is not None:
-            new_trips = self.course.count_trips(sensors, plan["stride"][:, -1])
-            new_trips[~ok] = 0
-            terms["trip"] = -self.weights.trip_penalty * new_trips
-            self.course.recycle(ids, self.rngs)
-            info["trips"] = self.course.trips.copy()
-            info["new_trips"] = new_trips
+        for task in self.task_list:
+            info.update(task.info(outcome))
         reward = np.zeros(self.n_envs)
         for name, value in terms.items():
             value = np.where(np.isfinite(value), value, 0.0)
             terms[name] = value
             reward += value
-        self.tracker.redraw(ids, self.rngs)
         obs = self._observation()
         obs[~ok] = self.last_obs[~ok]
         self.last_obs = obs
@@ -471,10 +430,7 @@ class ExopedBatch:
         info.update(
             x_position=x_after,
             x_velocity=(x_after - x_before) / self.dt,
-            walking_speed=self.tracker.walking_speed.copy(),
-            speed_command=self.tracker.speed_command.copy(),
             **planned.info(q),
-            fallen=fallen,
             winding_temperature=drives.winding,
             housing_temperature=self.ambient + self.drives.housing_rise,
             torque_limit=self.drives.torque_limit.copy(),
@@ -490,29 +446,17 @@ class ExopedBatch:
             current=drives.current,
             planned_position=plan["position"],
             planned_jerk=plan["jerk"],
-            pelvis=record.qpos[:, :, [self._root_x, self.walking.root_z]],
+            pelvis=record.qpos[:, :, [self._root_x, self._root_z]],
             winding_temperature=self.ambient + drives.rise,
         )
-        return StepResult(obs, reward, fallen | ~ok, info)
+        return StepResult(obs, reward, terminated, info)
 
     def _observation(self) -> np.ndarray:
         """The observation of every env's current state, ``(N, n_obs)``, a new array."""
         s = self.observation_structure
         obs = np.empty((self.n_envs, self.n_obs))
-        gait_action = self.setpoints.gait_action(self.patients.step_length_scale)
-        self.walking.observe(
-            obs,
-            s,
-            self.gait,
-            gait_action,
-            self.patients.standing_height,
-            self.drives.temperature_act,
-        )
-        if self.course is not None:
-            self.course.observe(obs, self.physics.qpos[:, self._root_x])
-        self.tracker.observe(obs, s)
-        if self.test_ticks is not None:  # the walk test's clock, s
-            obs[:, s["elapsed_time"].index.start] = self.episode_ticks * self.dt
+        for task in self.task_list:
+            task.observe(obs)
         obs[:, s["pilot_height"].index.start] = self.patients.height
         obs[:, s["pilot_mass"].index.start] = self.patients.mass
         return normalise(obs, self._inverse_obs_scale)

@@ -2,8 +2,9 @@
 
 The speed command adds two observation entries (the command and the filtered walking speed)
 and replaces the level task's ``reward_progress`` by ``reward_tracking``. The walking speed,
-the pelvis speed through a first-order low-pass, is kept (and reported in ``info``) with or
-without a command.
+the pelvis speed through a first-order low-pass, is kept (and reported in ``info``, with the
+command, 0 without one) whether or not there is a command: every env has this task, and
+``speed_command_range=None`` means no command.
 """
 
 from __future__ import annotations
@@ -14,26 +15,57 @@ from dataclasses import dataclass
 import numpy as np
 
 from exoped_env.core import rewards
+from exoped_env.core.checks import check_number, check_range
 from exoped_env.sim.observations import ObsField, fields
-
-_DEFAULT_FILTER_TIME = 1.0  # s, of the walking speed in ``info`` when there is no command
+from exoped_env.sim.task import Task, TickOutcome
 
 
 @dataclass(frozen=True)
 class SpeedCommand:
     """The user's intent: a commanded walking speed, resampled during an episode.
 
-    Every ``period_range`` seconds (uniform) the command is drawn anew: 0 (stop) with
-    ``stop_probability``, else uniform in ``speed_range``. The walking speed compared with it
-    is the pelvis speed low-pass filtered with time constant ``filter_time`` (a stride's
-    stop-and-go is not a tracking error).
+    Every ``speed_command_period`` seconds (uniform) the command is drawn anew: 0 (stop) with
+    ``stop_probability``, else uniform in ``speed_command_range`` (None: no command). The
+    walking speed compared with it is the pelvis speed low-pass filtered with time constant
+    ``speed_filter_time`` (a stride's stop-and-go is not a tracking error); ``reward_tracking``
+    is at most ``tracking_weight`` per tick and falls to 1/e of it ``tracking_width`` off the
+    command.
     """
 
-    speed_range: tuple[float, float] = (0.1, 0.35)  # m/s
-    period_range: tuple[float, float] = (3.0, 6.0)  # s
+    #: m/s: the gait library walks every height band at about 0.3 m/s within 1.2x the
+    #: drives' continuous rating (``docs/gait_library.md``)
+    speed_command_range: tuple[float, float] | None = (0.1, 0.3)  # m/s
+    speed_command_period: tuple[float, float] = (3.0, 6.0)  # s
     stop_probability: float = 0.2
-    filter_time: float = 1.0  # s
-    tracking_width: float = 0.1  # m/s: reward_tracking falls to 1/e this far off the command
+    speed_filter_time: float = 1.0  # s
+    tracking_weight: float = 1.0
+    tracking_width: float = 0.1  # m/s
+
+    def __post_init__(self) -> None:
+        checked = {
+            "speed_command_period": check_range(
+                "speed_command_period", self.speed_command_period, 0.2, 100.0
+            ),
+            "stop_probability": check_number("stop_probability", self.stop_probability, 0.0, 1.0),
+            "speed_filter_time": check_number(
+                "speed_filter_time", self.speed_filter_time, 0.02, 10.0, "s"
+            ),
+            "tracking_weight": check_number("tracking_weight", self.tracking_weight, 0.0, 1e6),
+            "tracking_width": check_number(
+                "tracking_width", self.tracking_width, 1e-3, 10.0, "m/s"
+            ),
+        }
+        if self.speed_command_range is not None:
+            checked["speed_command_range"] = check_range(
+                "speed_command_range", self.speed_command_range, 0.0, 1.0
+            )
+        for name, value in checked.items():
+            object.__setattr__(self, name, value)
+
+    @property
+    def commanded(self) -> bool:
+        """Whether there is a command (else the task only filters the walking speed)."""
+        return self.speed_command_range is not None
 
 
 def command_observation(start: int) -> dict[str, ObsField]:
@@ -47,49 +79,62 @@ def command_observation(start: int) -> dict[str, ObsField]:
     )
 
 
-class CommandTracker:
-    """Per-env speed commands (m/s; 0 without a ``command``), their schedule and the filtered
-    walking speed, ``(N,)`` arrays; ``ROW_STATE`` names the per-env state."""
+class SpeedTracking(Task):
+    """Per-env speed commands (m/s; 0 without a command), their schedule and the filtered
+    walking speed, ``(N,)`` arrays."""
 
+    name = "command"
+    Settings = SpeedCommand
     ROW_STATE = ("speed_command", "walking_speed", "episode_time", "next_command")
 
-    def __init__(self, command: SpeedCommand | None, n_envs: int) -> None:
-        self.command = command
-        self.speed_command = np.zeros(n_envs)  # m/s
-        self.walking_speed = np.zeros(n_envs)  # m/s, filtered
-        self.episode_time = np.zeros(n_envs)  # s
-        self.next_command = np.zeros(n_envs)  # s, episode time of the next draw
-        self._filter_time = _DEFAULT_FILTER_TIME if command is None else command.filter_time
+    def observation(self, start: int) -> dict[str, ObsField]:
+        return command_observation(start) if self.settings.commanded else {}
+
+    def bind(self, tick) -> None:
+        super().bind(tick)
+        n = tick.n_envs
+        self.speed_command = np.zeros(n)  # m/s
+        self.walking_speed = np.zeros(n)  # m/s, filtered
+        self.episode_time = np.zeros(n)  # s
+        self.next_command = np.zeros(n)  # s, episode time of the next draw
+        self._alpha = 1.0 - math.exp(-tick.dt / self.settings.speed_filter_time)
 
     def reset(self, ids: np.ndarray, rngs: list[np.random.Generator]) -> None:
         """Start the episodes of envs ``ids``: still, with a first command."""
         self.episode_time[ids] = 0.0
         self.walking_speed[ids] = 0.0
-        if self.command is not None:
+        if self.settings.commanded:
             self.next_command[ids] = 0.0
             self._draw(ids, rngs)
 
-    def advance(self, dt: float, speed: np.ndarray) -> None:
-        """One tick of ``dt`` at the mean pelvis speed ``speed`` (m/s): the clock and the
-        filter (exact for the tick's mean speed held over the tick)."""
+    def advance(self, outcome: TickOutcome) -> None:
+        """The clock and the filter, exact for the tick's mean speed held over the tick."""
+        dt = self.tick.dt
+        speed = (outcome.x_after - outcome.x_before) / dt
         self.episode_time += dt
-        alpha = 1.0 - math.exp(-dt / self._filter_time)
-        self.walking_speed += alpha * (speed - self.walking_speed)
+        self.walking_speed += self._alpha * (speed - self.walking_speed)
 
-    def add_reward(self, terms: dict[str, np.ndarray], weight: float) -> dict[str, np.ndarray]:
+    def reward_terms(
+        self, terms: dict[str, np.ndarray], outcome: TickOutcome, terminated: np.ndarray
+    ) -> dict[str, np.ndarray]:
         """The reward terms with the intent in place of distance (no change without one)."""
-        if self.command is None:
+        s = self.settings
+        if not s.commanded:
             return terms
-        del terms["progress"]
-        match = rewards.tracking(
-            self.walking_speed, self.speed_command, self.command.tracking_width
-        )
-        return {"tracking": weight * match, **terms}
+        terms = {k: v for k, v in terms.items() if k != "progress"}
+        match = rewards.tracking(self.walking_speed, self.speed_command, s.tracking_width)
+        return {"tracking": s.tracking_weight * match, **terms}
 
-    def redraw(self, ids: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
+    def info(self, outcome: TickOutcome) -> dict[str, np.ndarray]:
+        return {
+            "walking_speed": self.walking_speed.copy(),
+            "speed_command": self.speed_command.copy(),
+        }
+
+    def end_tick(self, ids: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
         """New commands where they are due (among envs ``ids``; None: all). They take effect
         from the next observation."""
-        if self.command is None:
+        if not self.settings.commanded:
             return
         due = self.episode_time >= self.next_command - 1e-9
         if ids is not None:
@@ -99,18 +144,19 @@ class CommandTracker:
         if due.any():
             self._draw(np.flatnonzero(due), rngs)
 
-    def observe(self, obs: np.ndarray, structure: dict[str, ObsField]) -> None:
-        """Fill the command's entries of ``obs`` (N, n_obs), unscaled."""
-        if self.command is not None:
-            obs[:, structure["speed_command"].index.start] = self.speed_command
-            obs[:, structure["walking_speed"].index.start] = self.walking_speed
+    def observe(self, obs: np.ndarray) -> None:
+        if self.settings.commanded:
+            s = self.tick.observation_structure
+            obs[:, s["speed_command"].index.start] = self.speed_command
+            obs[:, s["walking_speed"].index.start] = self.walking_speed
 
     def _draw(self, ids: np.ndarray, rngs: list[np.random.Generator]) -> None:
         """New speed commands for envs ``ids`` (rare: every few seconds per env)."""
-        cmd = self.command
+        s = self.settings
         for i in ids.tolist():
             rng = rngs[i]
-            stop = rng.uniform() < cmd.stop_probability
-            speed = float(rng.uniform(*cmd.speed_range))
+            stop = rng.uniform() < s.stop_probability
+            speed = float(rng.uniform(*s.speed_command_range))
             self.speed_command[i] = 0.0 if stop else speed
-            self.next_command[i] = self.episode_time[i] + float(rng.uniform(*cmd.period_range))
+            period = float(rng.uniform(*s.speed_command_period))
+            self.next_command[i] = self.episode_time[i] + period

@@ -1,5 +1,0 @@
-"""``exoped-benchmark``: the speed and memory benchmark (``benchmarks.batch``)."""
-
-from benchmarks.batch import main
-
-__all__ = ["main"]
