@@ -84,6 +84,10 @@ class ExopedVectorEnv(VectorEnv):
         self.core: ExopedBatch = make_core(self.env_cls, env_kwargs, self.num_envs, nthread)
         self.max_episode_ticks = episode_tick_limit(env_kwargs, self.core)
         self.env_kwargs = dict(env_kwargs)
+        if self.core.task_ticks is not None:  # a task's end (the walk test) comes first
+            ticks = self.core.task_ticks
+            steps = max_episode_steps
+            max_episode_steps = ticks if steps is None else min(steps, ticks)
         self.max_episode_steps = max_episode_steps
         self.autoreset_mode = mode
         self.metadata = {
@@ -264,7 +268,8 @@ class ExopedWalkTestVectorEnv(ExopedVectorEnv):
     """``ExopedWalkTest-v1`` x N (see ``ExopedWalkTestEnv`` for the task).
 
     An episode is truncated at the shorter of ``max_episode_steps`` (the registered 18,000
-    ticks; None: no time limit) and the test (``round(test_duration / control_dt)`` ticks).
+    ticks; None: no time limit) and the test (``round(test_duration / control_dt)`` ticks),
+    as for any task that ends its episodes after a number of ticks.
     """
 
     env_cls = ExopedWalkTestEnv
@@ -277,9 +282,5 @@ class ExopedWalkTestVectorEnv(ExopedVectorEnv):
         **kwargs: Any,
     ) -> None:
         super().__init__(num_envs, max_episode_steps=max_episode_steps, **kwargs)
-        limit = self.core.task_ticks
-        if self.max_episode_steps is not None:
-            limit = min(limit, self.max_episode_steps)
-        self.max_episode_steps = limit
         self.test_duration = self.core.tasks["walk_test"].settings.test_duration  # s
         self.test_ticks = self.core.task_ticks
