@@ -150,7 +150,7 @@ def test_the_single_generator_is_the_batch_of_one():
             assert bits(single.joint_angles()) == bits(batch.joint_angles()[i])
 
 
-# Outputs of the generator before it was batched (commit 3f58c82), with random_schedule(7, 150, 2)
+# Outputs of the scalar generator that preceded the batched one, with random_schedule(7, 150, 2)
 # and these legs, dt = 0.001 s, 20 samples a tick: the last planned state, sums over the run's
 # 3000 samples and counts of flagged samples. Differences are round-off (the polynomials are
 # now evaluated by Horner steps and kept while a plan is), within 1e-13 m per sample.

@@ -207,7 +207,7 @@ def _assert_c2(env: gym.Env, schedule: list[Tick | Legs], late: float = 0.0) -> 
     after a sample, and the coordinate that lands then moves for the same sliver of time
     in a coarse and in a fine step, so a window needs the steps before it too: each window
     also holds the last physics step before it (a block can start with such a sliver, as
-    the stride ended 17.5 us into a tick, found by hypothesis on 2026-12-12). Fine jumps
+    when a stride ends 17.5 us into a tick). Fine jumps
     that are negligible (``MOVING``, or below ``STILL`` of that coordinate's largest) are
     not compared: where the jerk passes through zero inside a step, a tiny acceleration
     change can shrink by less than the step. Windows with a tick that started less than
@@ -291,9 +291,8 @@ def _assert_c2(env: gym.Env, schedule: list[Tick | Legs], late: float = 0.0) -> 
     # for hunting: see the example below, which one found).
     derandomize=True,
 )
-# Found by a random run on 2026-12-12: the stride lands 17.5 us into the last tick, so the
-# last window of _assert_c2 held only that sliver (equal coarse and fine jumps, ratio 1)
-# until windows got the step before them; the plan itself is C2 there.
+# The stride lands 17.5 us into the last tick: the last window of _assert_c2 then holds only
+# that sliver unless windows take the step before them; the plan itself is C2 there.
 @example(segments=[("hold", (-1.0, -1.0, -0.99999), 27)], dtype=np.float64, seed=0)
 @given(
     segments=st.lists(segment, min_size=1, max_size=6),
