@@ -155,7 +155,11 @@ class BatchPhysics:
             else {k: np.empty((len(ids), *v.shape[1:]), v.dtype) for k, v in out.items()}
         )
         try:
-            if ids is None:  # every tick: straight to C, with the buffers checked at build
+            # every tick: straight to C, with the buffers checked at build, through
+            # mujoco.batch's private _b.rollout and _check (the public rollout costs ~9 us
+            # more per call); constraints.txt pins mujoco, and
+            # tests/sim/test_sim_batch_private_api.py fails if the private call changes
+            if ids is None:
                 failed = self.batch._b.rollout(None, self.n_substeps, ctrl, _CTRL, self._records)
                 self.batch._check(None, failed)
             else:
