@@ -34,8 +34,6 @@ from exoped_env.sim.observations import ObsField
 if TYPE_CHECKING:
     import mujoco
 
-    from exoped_env.sim.tick import ExopedBatch
-
 
 class TickOutcome(NamedTuple):
     """What one control tick did, for the tasks: arrays over N envs (and the tick's physics
@@ -90,8 +88,9 @@ class Task:
         """The task's observation entries, laid out from index ``start`` on."""
         return {}
 
-    def bind(self, tick: ExopedBatch) -> None:
-        """Attach to the tick once its simulations exist (per-env arrays sized here)."""
+    def bind(self, tick: Any) -> None:
+        """Attach to the tick (an ``exoped_env.sim.tick.ExopedBatch``) once its simulations
+        exist; per-env arrays are sized here."""
         self.tick = tick
 
     # episodes
