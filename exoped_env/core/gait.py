@@ -91,7 +91,7 @@ class GaitGenerator:
         thigh = check_positive("thigh", thigh, "m")
         shank = check_positive("shank", shank, "m")
         self._batch = BatchGaitGenerator(thigh, shank, 1, peak_mode, min_remaining)
-        self._set_face()
+        self.refresh()
 
     @classmethod
     def over(cls, batch: BatchGaitGenerator) -> GaitGenerator:
@@ -100,10 +100,16 @@ class GaitGenerator:
             raise ValueError(f"a GaitGenerator face needs a batch of 1, got {batch.n_envs}")
         face = cls.__new__(cls)
         face._batch = batch
-        face._set_face()
+        face.refresh()
         return face
 
-    def _set_face(self) -> None:
+    @property
+    def batch(self) -> BatchGaitGenerator:
+        """The batch of one this face shows."""
+        return self._batch
+
+    def refresh(self) -> None:
+        """Read the leg lengths and settings from the batch again (after ``set_legs``)."""
         batch = self._batch
         thigh, shank = float(batch.thigh[0]), float(batch.shank[0])
         peak_mode, min_remaining = batch.peak_mode, batch.min_remaining
@@ -117,26 +123,21 @@ class GaitGenerator:
         """Stand with the feet together at x = 0, legs straight; the right leg swings next."""
         self._batch.reset()
 
-    time = _FirstEnv("_time", float, "Time since reset (s).")
-    swing = _FirstEnv("_swing", int, "Swing leg of the current stride (``RIGHT`` or ``LEFT``).")
-    stride = _FirstEnv("_stride", int, "Index of the current stride (0 for the first).")
-    stride_start = _FirstEnv("_t0", float, "Start time t0 of the current stride (s).")
+    time = _FirstEnv("time", float, "Time since reset (s).")
+    swing = _FirstEnv("swing", int, "Swing leg of the current stride (``RIGHT`` or ``LEFT``).")
+    stride = _FirstEnv("stride", int, "Index of the current stride (0 for the first).")
+    stride_start = _FirstEnv("stride_start", float, "Start time t0 of the current stride (s).")
 
     @property
     def stride_end(self) -> float | None:
         """End time t_f of the current stride as last planned (s), None before planning."""
-        end = float(self._batch._t_end[0])
+        end = float(self._batch.stride_end[0])
         return None if math.isnan(end) else end
 
     @property
     def state(self) -> np.ndarray:
         """Copy of the planned ``(6, 3)`` state: position, velocity, acceleration per coordinate."""
-        return self._batch._state[:, 0].T.copy()
-
-    @property
-    def _state(self) -> np.ndarray:
-        """The planned ``(6, 3)`` state itself, a writable view (for tests that perturb it)."""
-        return self._batch._state[:, 0].T
+        return self._batch.state[0]
 
     def joint_angles(self) -> np.ndarray:
         """Joint angles ``(4,)`` (order ``JOINTS``) of the current planned state (IK, eq. 3)."""
@@ -155,11 +156,11 @@ class GaitGenerator:
         """
         if not isinstance(params, GaitParams):
             raise ValueError(f"params must be a GaitParams, got {type(params).__name__}")
-        samples = self._batch._plan(
+        samples = self._batch.plan(
             dt,
             n,
             np.array([params.step_length]),
             np.array([params.clearance]),
             np.array([params.step_time]),
         )
-        return GaitSample(*(field[:, 0] for field in samples))
+        return GaitSample(*(field[0] for field in samples))

@@ -144,10 +144,10 @@ class ExopedFace(gym.Env):
     def gait(self) -> GaitGenerator:
         """The gait generator of this env (a face over the tick's batch of one)."""
         face = getattr(self, "_gait_face", None)
-        if face is None or face._batch is not self.core.gait:
+        if face is None or face.batch is not self.core.gait:
             face = self._gait_face = GaitGenerator.over(self.core.gait)
         else:
-            face._set_face()  # this episode's patient's leg lengths
+            face.refresh()  # this episode's patient's leg lengths
         return face
 
     @property
