@@ -14,7 +14,7 @@ them, in that order, at these points:
         terminated(outcome)               (N,) bool or None: the episode ends (a fall)
         reward_terms(terms, outcome)      the named reward terms, added or replaced, in order
         info(outcome)                     the task's ``info`` entries
-        end_tick(ids, rngs)               rare per-env events (a new command, an obstacle moved)
+        end_tick(stepped, rngs)           rare per-env events (a new command, an obstacle moved)
     observe(obs)                          fill the task's entries of the observation (unscaled)
 
 Every method works on arrays with the leading env axis; per-env Python belongs in ``reset``
@@ -46,7 +46,7 @@ class TickOutcome(NamedTuple):
     x_after: np.ndarray  # (N,) m, after it (x_before where the physics failed)
     jerk: np.ndarray  # (N, n, 6) m/s^3, the planned trajectories' jerk
     audit: dict[str, np.ndarray]  # the drives' (and arms') measures of the tick
-    ids: np.ndarray | None  # the envs stepped (None: all)
+    stepped: np.ndarray | None  # (N,) bool: the envs stepped (None: all)
 
 
 class Task:
@@ -114,8 +114,9 @@ class Task:
         """The task's ``info`` entries of this tick (new arrays)."""
         return {}
 
-    def end_tick(self, ids: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
-        """Rare per-env events after the reward, among envs ``ids`` (None: all)."""
+    def end_tick(self, stepped: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
+        """Rare per-env events after the reward, among the envs ``stepped`` ((N,) bool; None:
+        all)."""
 
     def observe(self, obs: np.ndarray) -> None:
         """Fill the task's entries of ``obs`` (N, n_obs), unscaled."""

@@ -333,7 +333,7 @@ class ExopedBatch:
             active = np.asarray(active, dtype=bool)
             saved = self._save_rows(~active)
             actions = np.where(active[:, None], actions, 0.0)  # theirs need not be valid
-            result = self._step(actions, np.flatnonzero(active), hold=~active)
+            result = self._step(actions, np.flatnonzero(active), hold=~active, stepped=active)
             self._restore_rows(saved)
             return result
         return self._step(actions, None)
@@ -367,7 +367,11 @@ class ExopedBatch:
         self.drives.write_torque_limit()
 
     def _step(
-        self, actions: np.ndarray, ids: np.ndarray | None, hold: np.ndarray | None = None
+        self,
+        actions: np.ndarray,
+        ids: np.ndarray | None,
+        hold: np.ndarray | None = None,
+        stepped: np.ndarray | None = None,
     ) -> StepResult:
         scale = self.patients.step_length_scale
         planned = self.setpoints.plan(self.gait, actions, scale, hold)
@@ -402,7 +406,7 @@ class ExopedBatch:
             x_after=x_after,
             jerk=plan["jerk"],
             audit=audit,
-            ids=ids,
+            stepped=stepped,
         )
         terminated = ~ok
         for task in self.task_list:
@@ -414,7 +418,7 @@ class ExopedBatch:
         for task in self.task_list:
             terms = task.reward_terms(terms, outcome, terminated)
         for task in self.task_list:
-            task.end_tick(ids, self.rngs)
+            task.end_tick(stepped, self.rngs)
         info: dict[str, np.ndarray] = {}
         for task in self.task_list:
             info.update(task.info(outcome))

@@ -131,16 +131,14 @@ class SpeedTracking(Task):
             "speed_command": self.speed_command.copy(),
         }
 
-    def end_tick(self, ids: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
-        """New commands where they are due (among envs ``ids``; None: all). They take effect
-        from the next observation."""
+    def end_tick(self, stepped: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
+        """New commands where they are due (among the envs ``stepped``, (N,) bool; None: all).
+        They take effect from the next observation."""
         if not self.settings.commanded:
             return
         due = self.episode_time >= self.next_command - 1e-9
-        if ids is not None:
-            among = np.zeros(due.size, dtype=bool)
-            among[ids] = True
-            due &= among
+        if stepped is not None:
+            due &= stepped
         if due.any():
             self._draw(np.flatnonzero(due), rngs)
 

@@ -171,8 +171,8 @@ class ObstacleCourse(Task):
     def info(self, outcome: TickOutcome) -> dict[str, np.ndarray]:
         return {"trips": self.trips.copy(), "new_trips": self.new_trips}
 
-    def end_tick(self, ids: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
-        self.recycle(ids, rngs)
+    def end_tick(self, stepped: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
+        self.recycle(stepped, rngs)
 
     def count_trips(self, sensors: np.ndarray, stride: np.ndarray) -> np.ndarray:
         """New trips of this tick per env: a leg's frontal contact with an obstacle, counted
@@ -189,14 +189,12 @@ class ObstacleCourse(Task):
         self.trips += count
         return count
 
-    def recycle(self, ids: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
+    def recycle(self, stepped: np.ndarray | None, rngs: list[np.random.Generator]) -> None:
         """Move obstacles both feet have left well behind to the front of the course (among
-        envs ``ids``; None: all)."""
+        the envs ``stepped``; None: all)."""
         cfg = self.settings
         behind = self.obstacle_x + cfg.obstacle_depth < self._rear_foot_x()[:, None] - _LEFT_BEHIND
-        if ids is not None:  # only the envs stepped
-            stepped = np.zeros(self.physics.n_envs, dtype=bool)
-            stepped[ids] = True
+        if stepped is not None:  # only the envs stepped ((N,) bool)
             behind &= stepped[:, None]
         for i, k in zip(*np.nonzero(behind), strict=True):  # rare: one per metre walked
             rng = rngs[int(i)]

@@ -27,7 +27,7 @@ def _outcome(speed: np.ndarray, dt: float) -> TickOutcome:
         x_after=speed * dt,
         jerk=np.zeros((n, 1, 6)),
         audit={},
-        ids=None,
+        stepped=None,
     )
 
 
@@ -90,7 +90,7 @@ def test_commands_are_drawn_when_due_only_among_the_stepped_envs():
     assert np.all((task.speed_command >= low) & (task.speed_command <= high))
     first, due = task.speed_command.copy(), task.next_command.copy()
     task.episode_time[:] = due + 1e-3  # all three are due
-    task.end_tick(np.array([0, 2]), core.rngs)
+    task.end_tick(np.array([True, False, True]), core.rngs)
     assert task.speed_command[1] == first[1] and task.next_command[1] == due[1]
     assert task.speed_command[0] != first[0] and task.speed_command[2] != first[2]
     lo, hi = task.settings.speed_command_period

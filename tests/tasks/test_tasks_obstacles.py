@@ -66,7 +66,7 @@ def test_obstacles_left_behind_move_ahead_of_the_course_only_in_stepped_envs():
     core, course = _course(2, n_obstacles=3)
     course.obstacle_x[:, 0] = -5.0  # far behind both feet
     before = course.obstacle_x.copy()
-    course.end_tick(np.array([1]), core.rngs)
+    course.end_tick(np.array([False, True]), core.rngs)
     np.testing.assert_array_equal(course.obstacle_x[0], before[0])  # env 0 not stepped
     gap = course.obstacle_x[1, 0] - before[1].max()
     low, high = course.settings.obstacle_spacing_range
