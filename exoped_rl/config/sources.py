@@ -3,10 +3,15 @@
 YAML is safe-loaded with YAML 1.2 floats (``3e-4`` is a number) and duplicate keys are
 errors. An override sets one dotted key; its VALUE is parsed as a YAML scalar or flow
 collection, never evaluated as code.
+
+A relative path that names no file is looked up among the shipped configs (``shipped_configs``:
+the checkout's ``configs/``, or ``<prefix>/share/exoped/configs`` installed from the wheel), with
+or without its leading ``configs/``: ``exoped-train --config smoke.yaml`` works from anywhere.
 """
 
 from __future__ import annotations
 
+import importlib.metadata
 import re
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -37,9 +42,55 @@ _Loader.add_implicit_resolver(
 )
 
 
-def load_yaml(path: Path | str) -> Any:
-    """Safe-load one YAML file; a missing or malformed file raises ``ConfigError``."""
+_CHECKOUT = Path(__file__).resolve().parents[2]  # the repository root, when run from one
+_SHARE = ("share", "exoped", "configs")  # where the wheel installs configs/ (pyproject.toml)
+
+
+def shipped_configs() -> Path | None:
+    """The folder of the configs that ship with exoped: the checkout's ``configs/`` when the
+    package runs from one, else ``<prefix>/share/exoped/configs`` as installed from the wheel
+    (found through the distribution's file list, whatever the install scheme); None if neither.
+    """
+    if (_CHECKOUT / "pyproject.toml").is_file() and (_CHECKOUT / "configs").is_dir():
+        return _CHECKOUT / "configs"
+    try:
+        files = importlib.metadata.distribution("exoped").files or ()
+    except importlib.metadata.PackageNotFoundError:
+        return None
+    for file in files:
+        parts = file.parts
+        for i in range(len(parts) - len(_SHARE)):
+            if parts[i : i + len(_SHARE)] == _SHARE:
+                folder = Path(file.locate()).resolve().parents[len(parts) - i - len(_SHARE) - 1]
+                return folder if folder.is_dir() else None
+    return None
+
+
+def shipped_config(path: Path | str) -> Path | None:
+    """The shipped config a relative ``path`` names (``smoke.yaml``, ``env/exoped.yaml`` or
+    ``configs/smoke.yaml``), or None."""
     path = Path(path)
+    folder = shipped_configs()
+    if path.is_absolute() or folder is None:
+        return None
+    names = [path] + ([Path(*path.parts[1:])] if path.parts[0:1] == ("configs",) else [])
+    for name in names:
+        if name.parts and (folder / name).is_file():
+            return folder / name
+    return None
+
+
+def load_yaml(path: Path | str) -> Any:
+    """Safe-load one YAML file; a missing or malformed file raises ``ConfigError``.
+
+    A relative path that names no file loads the shipped config of that name, if any
+    (``shipped_config``); its relative ``env.kwargs_file`` is then made absolute (relative to the
+    shipped file), since the config's reader resolves it relative to the path it was given.
+    """
+    path = Path(path)
+    shipped = None if path.exists() else shipped_config(path)
+    if shipped is not None:
+        return _kwargs_file_beside(load_yaml(shipped), shipped)
     try:
         text = path.read_text()
     except FileNotFoundError:
@@ -52,6 +103,15 @@ def load_yaml(path: Path | str) -> Any:
         raise ConfigError(f"{path}: {e}") from None
     except yaml.YAMLError as e:
         raise ConfigError(f"{path} is not valid YAML: {e}") from None
+
+
+def _kwargs_file_beside(data: Any, path: Path) -> Any:
+    """``data`` with a relative ``env.kwargs_file`` made absolute, relative to ``path``'s folder."""
+    env = data.get("env") if isinstance(data, Mapping) else None
+    name = env.get("kwargs_file") if isinstance(env, Mapping) else None
+    if not isinstance(name, str) or Path(name).is_absolute():
+        return data
+    return {**data, "env": {**env, "kwargs_file": str(path.parent / name)}}
 
 
 def parse_value(text: str) -> Any:
