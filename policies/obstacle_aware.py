@@ -7,6 +7,7 @@ stride planner of the obstacle course.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -28,6 +29,24 @@ from policies.baselines import (
     StrideHeld,
     check_in_map,
 )
+
+
+def _obstacle_readings(structure: dict[str, Any] | None) -> np.ndarray:
+    """Columns ``(k, 2)`` of the obstacle readings (distance, height) in the observation, by
+    name from the env's ``observation_structure``; without one, two readings right after the
+    base observation (the default layout)."""
+    if structure is None:
+        return OBS_OBSTACLES + np.arange(4).reshape(2, 2)
+    columns = []
+    while f"obstacle_{len(columns)}_distance" in structure:
+        i = len(columns)
+        distance, height = structure[f"obstacle_{i}_distance"], structure[f"obstacle_{i}_height"]
+        if (distance.scale[0], height.scale[0]) != (OBSTACLE_DISTANCE_SCALE, OBSTACLE_HEIGHT_SCALE):
+            raise ValueError(f"obstacle_aware reads obstacle {i} at scales it does not know")
+        columns.append((distance.index.start, height.index.start))
+    if not columns:
+        raise ValueError("obstacle_aware needs an observation with obstacle readings")
+    return np.array(columns)
 
 
 class ObstacleAwareGait(StrideHeld):
@@ -121,12 +140,14 @@ class ObstacleAwareGait(StrideHeld):
         self.gap_unit = check_number("gap_unit", gap_unit, 1e-3, 1.0, "m")
         low, high = self.action_map.step_length
         self._half_steps = 0.5 * np.linspace(low, high, n_candidates)  # candidate landings
+        self._readings = _obstacle_readings(context.observation_structure)
 
     def _values(self, observations: np.ndarray, starts: np.ndarray) -> np.ndarray:
-        if observations.shape[1] < OBS_OBSTACLES + 2:
+        needed = int(self._readings.max()) + 1
+        if observations.shape[1] < needed:
             raise ValueError(
                 "obstacle_aware needs ExopedObstacles-v2 observations (obstacle readings at "
-                f"index {OBS_OBSTACLES} on), got {observations.shape[1]} values"
+                f"{self._readings.ravel().tolist()}), got {observations.shape[1]} values"
             )
         return super()._values(observations, starts)
 
@@ -150,9 +171,8 @@ class ObstacleAwareGait(StrideHeld):
         right_x = observation[OBS_RIGHT_ANKLE_X] * ANKLE_SCALE
         left_x = observation[OBS_LEFT_ANKLE_X] * ANKLE_SCALE
         swing_x, stance_x = (right_x, left_x) if right_swings else (left_x, right_x)
-        readings = observation[OBS_OBSTACLES:].reshape(-1, 2)
-        distance = readings[:, 0] * OBSTACLE_DISTANCE_SCALE
-        height = readings[:, 1] * OBSTACLE_HEIGHT_SCALE
+        distance = observation[self._readings[:, 0]] * OBSTACLE_DISTANCE_SCALE
+        height = observation[self._readings[:, 1]] * OBSTACLE_HEIGHT_SCALE
         seen = (height > 1e-6) & (distance < SENSOR_RANGE - 1e-9)
         near = distance[seen] - stance_x
         depth = float(self.context.obstacle_depth or 0.0)

@@ -390,3 +390,17 @@ def test_gait_library_switches_at_stride_starts_by_band():
     obs[:, s["speed_command"].index.start] = 0.1  # a new command, mid-stride: held
     again, _ = policy.predict(obs, episode_start=np.zeros(3, dtype=bool))
     np.testing.assert_array_equal(again, action)
+
+
+def test_obstacle_aware_reads_only_the_obstacle_entries_of_the_observation():
+    env = gym.make("ExopedObstacles-v2", n_obstacles_observed=2)
+    obs, _ = env.reset(seed=0)
+    for _ in range(60):
+        obs, *_ = env.step(np.zeros(3))
+    policy = make_baseline("obstacle_aware", env)
+    _, obstacles = policy.obstacles(obs)
+    course = env.unwrapped.core.tasks["obstacles"]
+    # the speed command's and the pilot's entries, which follow, are no obstacles
+    assert obstacles.shape[0] <= 2
+    heights = set(np.round(course.obstacle_h[0], 12))
+    assert all(round(h, 12) in heights for h in obstacles[:, 2])
