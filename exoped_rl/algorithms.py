@@ -27,6 +27,8 @@ from stable_baselines3.common.vec_env import (
 from exoped_rl.config.hyperparams import Algorithm, NoiseConfig, algorithm_class, constructor_kwargs
 from exoped_rl.config.schema import Config, ResidualConfig
 from exoped_rl.envs import make_env
+from exoped_rl.residual import wrap, wrap_vec
+from exoped_rl.vec_env import ExopedVecEnv
 
 #: each learner's SB3 class, from the config's one table
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {a: algorithm_class(a) for a in get_args(Algorithm)}
@@ -50,14 +52,12 @@ def make_vec_env(
     n = config.env.n_envs if n_envs is None else n_envs
     kind = config.env.vec_env if vec_env is None else vec_env
     if kind == "batched":
-        from exoped_rl.vec_env import ExopedVecEnv
-
         batched: VecEnv = VecMonitor(
             ExopedVecEnv(config.env.id, n, dict(config.env.kwargs), config.env.max_episode_steps)
         )
         batched.seed(seed)
         residual = config.env.residual
-        return batched if residual is None else residual.wrap_vec(batched)
+        return batched if residual is None else wrap_vec(batched, residual)
     factory = _EnvFactory(
         config.env.id, dict(config.env.kwargs), config.env.max_episode_steps, config.env.residual
     )
@@ -80,7 +80,7 @@ class _EnvFactory:
 
     def __call__(self) -> gym.Env:
         env = make_env(self.env_id, self.kwargs, self.max_episode_steps)
-        return env if self.residual is None else self.residual.wrap(env)
+        return env if self.residual is None else wrap(env, self.residual)
 
 
 def normalized(config: Config, venv: VecEnv, training: bool) -> VecEnv:

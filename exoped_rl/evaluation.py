@@ -23,16 +23,11 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 
+from exoped_env.core.gait_sample import JOINTS
 from exoped_rl.config.env_kwargs import check_env_kwargs
 from exoped_rl.config.validation import ConfigError
-from exoped_rl.episodes import (  # noqa: F401  (run_episode, EpisodeResult: re-exported)
-    METRICS,
-    EpisodeResult,
-    EpisodeTrace,
-    run_episode,
-    run_episodes,
-    summarize,
-)
+from exoped_rl.envs import make_env
+from exoped_rl.episodes import METRICS, EpisodeTrace, run_episode, run_episodes, summarize
 from exoped_rl.loading import EvaluationError, LoadedPolicy, resolve_policy
 from exoped_rl.residual import ResidualPolicy
 from exoped_rl.stride_policy import PerStride, decides_per_stride, tick_interface
@@ -187,8 +182,6 @@ def load_policies(
 ) -> tuple[list[LoadedPolicy], dict[str, Any], str]:
     """The policies of ``specs`` for ``env_id``, and the env kwargs to evaluate them with
     (``evaluation_env_kwargs``: the given ones, else a run's) and where those came from."""
-    from exoped_rl.envs import make_env
-
     if not specs:
         raise EvaluationError("no policy to evaluate")
     given = None if env_kwargs is None else check_env_kwargs(env_id, env_kwargs)
@@ -198,8 +191,10 @@ def load_policies(
         raise
     except (ValueError, TypeError, gym.error.Error) as e:
         raise EvaluationError(f"cannot make {env_id}: {e}") from None
-    loaded = [resolve_policy(spec, probe, env_id, which) for spec in specs]
-    probe.close()
+    try:
+        loaded = [resolve_policy(spec, probe, env_id, which) for spec in specs]
+    finally:
+        probe.close()
     kwargs, source = evaluation_env_kwargs(loaded, given)
     return loaded, kwargs, source
 
@@ -225,8 +220,6 @@ def evaluate(
     ``report.md``, ``plots/*.png`` (episode 0 of every policy overlaid) and with ``video``
     ``videos/<policy>.mp4`` (episode 0, every ``video_every``-th tick).
     """
-    from exoped_rl.envs import make_env
-
     if not specs:
         raise EvaluationError("no policy to evaluate")
     if not (isinstance(episodes, int) and episodes >= 1):
@@ -340,8 +333,7 @@ def write_plots(
     policies: Sequence[LoadedPolicy] = (),
 ) -> list[Path]:
     """The paper's figures for episode 0 of every policy, overlaid (Figs. 14-21 style)."""
-    from exoped_env.core.gait_sample import JOINTS
-    from exoped_rl import plots
+    from exoped_rl import plots  # matplotlib, only when plotting
 
     if not traces:
         return []

@@ -29,6 +29,9 @@ from typing import Any
 import numpy as np
 
 from exoped_env.core import rewards
+from exoped_env.envs.exoped import ExopedEnv
+from exoped_env.envs.face import keyword_defaults
+from exoped_rl.gait_library import holding, level_ground
 
 HEIGHT_EDGES = tuple(np.round(np.linspace(1.55, 1.95, 8), 4).tolist())  # m, 7 bands
 #: m/s: a stop, then 9 bands 0.025 m/s wide over the commands' range
@@ -36,7 +39,6 @@ SPEED_CENTRES = (0.0, *np.round(np.arange(0.1, 0.3001, 0.025), 4).tolist())
 STEP_LENGTHS = tuple(np.round(np.arange(0.3, 0.9001, 0.05), 3).tolist())  # m, 1.75 m pilot
 CLEARANCES = (0.04, 0.06, 0.08, 0.1)  # m
 STEP_TIMES = tuple(np.round(np.arange(0.7, 2.0001, 0.1), 2).tolist()) + (2.5, 3.0, 4.0)  # s
-BMI = 24.0  # kg/m^2
 CHUNK = 128  # gaits per batch
 
 
@@ -48,11 +50,8 @@ def returns_by_command(
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For a pilot of ``height`` (m, BMI 24), the return of each gait (rows; Ls of the
     1.75 m pilot, scaled with height as the action range is) for each held command
-    (columns), each gait's mean walking speed (m/s) and the gaits as walked (N, 3)."""
-    from exoped_env.envs.exoped import ExopedEnv
-    from exoped_env.envs.face import keyword_defaults
-    from exoped_env.envs.vector import ExopedVectorEnv
-
+    (columns), each gait's mean walking speed (m/s) and the gaits as walked (N, 3); the
+    envs are the shipped library's (``gait_library.level_ground``)."""
     defaults = keyword_defaults(ExopedEnv)
     weight, width = defaults["tracking_weight"], defaults["tracking_width"]
     targets = np.asarray(commands, dtype=np.float64)
@@ -62,18 +61,11 @@ def returns_by_command(
     for start in range(0, len(gaits), CHUNK):
         chunk = np.array(gaits[start : start + CHUNK], dtype=np.float64)
         n = len(chunk)
-        venv = ExopedVectorEnv(
-            n,
-            pilot_height=height,
-            pilot_mass=BMI * height * height,
-            speed_command_range=None,
-            reset_noise_scale=0.0,
-            max_episode_steps=None,
-        )
+        venv = level_ground(height, n)
         values = chunk.copy()
         values[:, 0] *= float(venv.core.step_length_scale[0])
         walked[start : start + n] = values
-        actions = np.clip(venv.action_map.to_action(values, venv.core.step_length_scale), -1, 1)
+        actions = holding(venv, values)
         venv.reset(seed=0)
         alive = np.ones(n, dtype=bool)
         total = np.zeros((n, targets.size))

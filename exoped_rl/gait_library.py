@@ -20,6 +20,9 @@ from typing import Any
 
 import numpy as np
 
+from exoped_env.envs.vector import ExopedVectorEnv
+from exoped_rl.episodes import measure
+
 HEIGHT_BANDS = ((1.55, 1.68), (1.68, 1.81), (1.81, 1.95))  # m
 SPEED_BANDS = ((0.05, 0.15), (0.15, 0.25), (0.25, 0.35))  # m/s; below the first: stand
 STEP_LENGTHS = (0.3, 0.4, 0.5, 0.6, 0.7, 0.8)  # m
@@ -28,16 +31,10 @@ STEP_TIMES = (0.7, 0.8, 1.0, 1.2, 1.6, 2.0, 2.5, 3.0, 4.0)  # s
 BMI = 24.0  # kg/m^2
 
 
-def evaluate_grid(
-    height: float, gaits: Sequence[tuple[float, float, float]], ticks: int = 1000, seed: int = 0
-) -> list[dict[str, float]]:
-    """One episode of ``ticks`` of each constant gait for a pilot of ``height`` (m), all in
-    one batch (``fell``: ended early; what a gait that fell measured stops with its fall)."""
-    from exoped_env.envs.vector import ExopedVectorEnv
-    from exoped_rl.episodes import measure
-
-    n = len(gaits)
-    venv = ExopedVectorEnv(
+def level_ground(height: float, n: int) -> ExopedVectorEnv:
+    """``n`` envs of ``Exoped-v2`` side by side, all for one pilot of ``height`` (m, body mass
+    index ``BMI``) on level ground: no speed command, no start noise, no time limit."""
+    return ExopedVectorEnv(
         n,
         pilot_height=height,
         pilot_mass=BMI * height * height,
@@ -45,8 +42,21 @@ def evaluate_grid(
         reset_noise_scale=0.0,
         max_episode_steps=None,
     )
-    values = np.array(gaits, dtype=np.float64)
-    actions = np.clip(venv.action_map.to_action(values, venv.core.step_length_scale), -1.0, 1.0)
+
+
+def holding(venv: ExopedVectorEnv, gaits: np.ndarray) -> np.ndarray:
+    """The actions of ``venv`` that hold each gait ``(Ls, Hs, ts)`` (rows), clipped to [-1, 1]."""
+    return np.clip(venv.action_map.to_action(gaits, venv.core.step_length_scale), -1.0, 1.0)
+
+
+def evaluate_grid(
+    height: float, gaits: Sequence[tuple[float, float, float]], ticks: int = 1000, seed: int = 0
+) -> list[dict[str, float]]:
+    """One episode of ``ticks`` of each constant gait for a pilot of ``height`` (m), all in
+    one batch (``fell``: ended early; what a gait that fell measured stops with its fall)."""
+    n = len(gaits)
+    venv = level_ground(height, n)
+    actions = holding(venv, np.array(gaits, dtype=np.float64))
     results = measure(venv, lambda obs, starts: actions, [seed + i for i in range(n)], ticks)
     venv.close()
     return [

@@ -23,7 +23,10 @@ import numpy as np
 
 from exoped_rl.config.env_kwargs import check_env_kwargs
 from exoped_rl.config.validation import ConfigError
+from exoped_rl.envs import make_env
 from exoped_rl.episodes import METRICS, run_episodes, summarize
+from exoped_rl.provenance import package_versions
+from policies.baselines import ConstantGait, GaitContext
 
 Objective = Literal["return", "distance", "mean_speed"]
 OBJECTIVES: tuple[str, ...] = ("return", "distance", "mean_speed")
@@ -69,8 +72,6 @@ def policy_spec(step_length: float, clearance: float, step_time: float) -> str:
 
 def _cell(args: tuple[str, dict[str, Any], int | None, tuple[float, float, float], list[int]]):
     """Worker: evaluate one constant gait on the given seeds, as ``evaluate`` would."""
-    from policies.baselines import ConstantGait, GaitContext
-
     env_id, kwargs, max_steps, (ls, hs, ts), seeds = args
     results = run_episodes(
         env_id,
@@ -97,9 +98,6 @@ def grid_search(
     workers: int = 1,
 ) -> GridResult:
     """Evaluate every (Ls, Hs, ts) of the grid; see the module docstring."""
-    from exoped_rl.envs import make_env
-    from policies.baselines import ConstantGait, GaitContext
-
     if objective not in OBJECTIVES:
         raise ConfigError(f"objective must be one of {', '.join(OBJECTIVES)}, got {objective!r}")
     if episodes < 1 or workers < 1:
@@ -159,8 +157,6 @@ def write_grid(result: GridResult, out: Path | str) -> list[Path]:
     """``<out>/best_constant_<env id>.json`` (everything) and ``grid_<env id>.csv``."""
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    from exoped_rl.provenance import package_versions
-
     data = result._asdict()
     data["seeds"] = list(range(result.seed, result.seed + result.episodes))
     data["versions"] = package_versions()

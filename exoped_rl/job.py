@@ -33,6 +33,7 @@ from pydantic import Field
 from exoped_rl.config import load_config
 from exoped_rl.config.sources import load_yaml
 from exoped_rl.config.validation import Bool, Int, Section, Str, interval, validated
+from exoped_rl.study import episodes_of_evaluation, plot_curves, results_table, statistics
 
 _AT_LEAST_ONE = Annotated[Int, interval(1)]
 
@@ -91,7 +92,7 @@ def run_job(
 
     The training config is fully validated before anything runs.
     """
-    from exoped_rl.evaluation import evaluate
+    from exoped_rl.evaluation import evaluate  # torch, SB3
     from exoped_rl.training import train
 
     path = Path(path)
@@ -118,8 +119,6 @@ def run_job(
 
 def _append_statistics(report: Path, results: dict[str, Any], run_dir: Path, env_id: str) -> None:
     """The rliable table and the learning curve, at the end of ``report.md``."""
-    from exoped_rl.study import episodes_of_evaluation, plot_curves, results_table, statistics
-
     episodes = episodes_of_evaluation(results)
     learner = results["policies"][0]["label"]
     stats = statistics(episodes, learner=learner, reps=500)  # 500 resamples: a quick report

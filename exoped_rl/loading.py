@@ -27,8 +27,10 @@ import numpy as np
 
 from exoped_rl.config import config_from_dict
 from exoped_rl.config.env_kwargs import check_env_kwargs
+from exoped_rl.config.hyperparams import algorithm_class
 from exoped_rl.config.sources import load_yaml
 from exoped_rl.config.validation import ConfigError
+from exoped_rl.run_folder import vecnormalize_path
 from policies import is_baseline, make_baseline
 
 #: keys of an SB3 model file's data that tell its algorithm: all of a row's keys, first match
@@ -108,8 +110,8 @@ class NormalizedModel(ModelWrapper):
 
 # ---------------------------------------------------------------------------------- loading
 def detect_algorithm(model_path: Path) -> str:
-    """The algorithm (a key of ``ALGORITHMS``) of an SB3 model file, from its ``data`` (no
-    unpickling)."""
+    """The algorithm (one of ``config.hyperparams.Algorithm``) of an SB3 model file, from its
+    ``data`` (no unpickling)."""
     try:
         with zipfile.ZipFile(model_path) as archive:
             data = json.loads(archive.read("data"))
@@ -166,12 +168,9 @@ def load_model(model_path: Path, observation_shape: tuple[int, ...]) -> Normaliz
     algo = detect_algorithm(model_path)
     import torch
 
-    from exoped_rl.algorithms import ALGORITHMS
-    from exoped_rl.run_folder import vecnormalize_path
-
     torch.set_num_threads(1)
     try:
-        model = ALGORITHMS[algo].load(model_path, device="cpu")
+        model = algorithm_class(algo).load(model_path, device="cpu")
     except Exception as e:  # noqa: BLE001 (corrupt files fail in many ways)
         raise EvaluationError(f"cannot load model {model_path}: {type(e).__name__}: {e}") from None
     if tuple(model.observation_space.shape) != tuple(observation_shape):

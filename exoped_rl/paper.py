@@ -9,12 +9,15 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import gymnasium as gym
 import numpy as np
 
+import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.core import peak, planner
 from exoped_env.core.experiments import SCHEDULES, params_at
 from exoped_env.core.gait import GaitGenerator
 from exoped_env.core.gait_sample import GaitSample
+from exoped_env.envs.rollout import Step, TickLog, rollout
 
 FIGURE_DT = 0.001  # s, step of the closed-loop planner runs
 
@@ -177,11 +180,6 @@ def simulate_experiment(experiment: str, **env_kwargs) -> SimulatedRun:
     The env is ``PAPER_TASK`` updated by ``env_kwargs``; the run ends with the schedule or
     at a fall.
     """
-    import gymnasium as gym
-
-    import exoped_env  # noqa: F401  (registers the ids)
-    from exoped_env.envs.rollout import Step, TickLog, rollout
-
     schedule, duration = SCHEDULES[experiment]
     env = gym.make("Exoped-v2", **{**PAPER_TASK, **env_kwargs})
     u = env.unwrapped

@@ -15,13 +15,15 @@ the whole stride, so tick-to-tick noise in it costs far more jerk and effort tha
 Ls or Hs (obstacle_aware with noise of std 0.11 on one action at a time, seeds 0-1: about
 -190 of return from ts, -80 from Ls, -25 from Hs per 20 s episode).
 
-``ResidualAction`` wraps an env for training (the agent acts through it); ``ResidualPolicy``
-wraps a trained model for evaluation on the plain env. Both call :func:`compose`.
+``ResidualAction`` wraps an env for training (the agent acts through it), ``ResidualVecEnv``
+a vector env; ``wrap`` and ``wrap_vec`` build them from a config's ``ResidualConfig``.
+``ResidualPolicy`` wraps a trained model for evaluation on the plain env. All call
+:func:`compose`.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
 import numpy as np
@@ -30,6 +32,9 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from exoped_env.core.checks import check_number
 from exoped_rl.loading import ModelWrapper
 from policies import make_baseline
+
+if TYPE_CHECKING:
+    from exoped_rl.config.schema import ResidualConfig
 
 MAX_SCALE = 2.0  # a residual of scale 2 can reach any action from any baseline action
 
@@ -140,3 +145,13 @@ class ResidualVecEnv(_OnBaseline, VecEnvWrapper):
         obs, reward, done, infos = self.venv.step_wait()
         self._obs, self._starts = obs, np.asarray(done, dtype=bool)
         return obs, reward, done, infos
+
+
+def wrap(env: gym.Env, config: ResidualConfig) -> ResidualAction:
+    """``env`` wrapped in the ``ResidualAction`` that ``config`` describes."""
+    return ResidualAction(env, config.base, config.scale, config.step_time_scale)
+
+
+def wrap_vec(venv: VecEnv, config: ResidualConfig) -> ResidualVecEnv:
+    """An SB3 ``VecEnv`` wrapped in the ``ResidualVecEnv`` that ``config`` describes."""
+    return ResidualVecEnv(venv, config.base, config.scale, config.step_time_scale)

@@ -22,7 +22,10 @@ from typing import Any
 
 import numpy as np
 
+from exoped_rl.config import config_from_dict
+from exoped_rl.config.sources import load_yaml
 from exoped_rl.episodes import EpisodeResult, run_episodes
+from policies import make_baseline
 
 TEST_SEED = 2_000_000  # first test episode's seed
 N_TEST = 100  # test episodes per run and per baseline
@@ -46,9 +49,6 @@ AUDIT = ("hip_torque_ratio", "knee_torque_ratio", "at_torque_limit", "peak_windi
 
 def find_runs(folder: Path) -> dict[str, list[Path]]:
     """Run folders under ``folder`` by env id, in seed order."""
-    from exoped_rl.config import config_from_dict
-    from exoped_rl.config.sources import load_yaml
-
     runs: dict[str, list[tuple[int, Path]]] = {}
     for config_file in sorted(folder.glob("*/config.yaml")):
         config = config_from_dict(load_yaml(config_file))
@@ -56,23 +56,8 @@ def find_runs(folder: Path) -> dict[str, list[Path]]:
     return {env_id: [p for _, p in sorted(found)] for env_id, found in runs.items()}
 
 
-def _selected(run_dir: Path, env_id: str) -> Any:
-    """The selected model of a run as a ``LoadedPolicy`` (its env kwargs, residual, interface)."""
-    from exoped_rl.envs import make_env
-    from exoped_rl.loading import resolve_policy
-
-    probe = make_env(env_id)
-    try:
-        return resolve_policy(str(run_dir), probe, env_id, which="best")
-    finally:
-        probe.close()
-
-
 def learner_label(run_dirs: Sequence[Path]) -> str:
     """The learner of a task's runs, as the tables name it (``PPO``, ``TQC``, ...)."""
-    from exoped_rl.config import config_from_dict
-    from exoped_rl.config.sources import load_yaml
-
     algos = {config_from_dict(load_yaml(d / "config.yaml")).algo for d in run_dirs}
     if len(algos) > 1:
         raise ValueError(f"the runs of one task use one learner, found {sorted(algos)}")
@@ -91,13 +76,12 @@ def evaluate_task(
     the label of the runs, ``max_episode_steps`` a shorter time limit (ticks; tests). Every
     policy drives the tick interface (``evaluate.py``'s way): a run trained per stride is
     asked once per stride, a residual run through its base."""
-    from exoped_rl.evaluation import evaluation_env_kwargs, policy_on
-    from policies import make_baseline
+    from exoped_rl.evaluation import load_policies, policy_on  # torch, SB3
 
     out: dict[str, list[list[EpisodeResult]]] = {}
-    loaded = [_selected(d, env_id) for d in run_dirs]
-    kwargs, _ = evaluation_env_kwargs(loaded, None)
-    if loaded:
+    kwargs: dict[str, Any] = {}  # no runs: the env's defaults
+    if run_dirs:  # the selected model of each run, all resolved on one probe env of the task
+        loaded, kwargs, _ = load_policies([str(d) for d in run_dirs], env_id, which="best")
         per_run = []
         for run_dir, p in zip(run_dirs, loaded, strict=True):
             per_run.append(
@@ -274,9 +258,6 @@ def read_curve(run_dir: Path) -> np.ndarray:
 def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path, learner: str = "PPO") -> Path:
     """Validation return against env steps and wall-clock minutes, a line per seed."""
     import matplotlib
-
-    from exoped_rl.config import config_from_dict
-    from exoped_rl.config.sources import load_yaml
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt

@@ -26,7 +26,7 @@ continues from the newest checkpoint.
 
 The parts: ``exoped_rl.algorithms`` (vector env, normalisation, the SB3 model and its
 kwargs), ``exoped_rl.callbacks`` (checkpoints, evaluation, learning curve),
-``exoped_rl.run_folder`` (the folder's files); their public names are importable from here.
+``exoped_rl.run_folder`` (the folder's files); import their names from them.
 """
 
 from __future__ import annotations
@@ -44,15 +44,7 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import SubprocVecEnv, VecEnv, VecNormalize
 
-from exoped_rl.algorithms import (
-    ACTIVATIONS,
-    ALGORITHMS,
-    LinearSchedule,
-    algorithm_kwargs,
-    build_model,
-    make_vec_env,
-    normalized,
-)
+from exoped_rl.algorithms import ALGORITHMS, build_model, make_vec_env, normalized
 from exoped_rl.callbacks import (
     Checkpoints,
     SaveBestStatistics,
@@ -72,36 +64,21 @@ from exoped_rl.run_folder import (
     best_reward,
     create_run_dir,
     list_checkpoints,
-    run_name,
     vecnormalize_path,
     write_json,
     write_status,
 )
 
 __all__ = [
-    "ACTIVATIONS",
-    "ALGORITHMS",
     "RESUMABLE_KEYS",
-    "VECNORMALIZE_SUFFIX",
-    "Checkpoints",
-    "LinearSchedule",
-    "RunPaths",
-    "SaveBestStatistics",
-    "SeededEvalCallback",
     "TrainResult",
     "TrainingError",
     "TrainingInterrupted",
-    "algorithm_kwargs",
-    "build_model",
-    "create_run_dir",
     "interrupt_on_sigterm",
-    "list_checkpoints",
     "load_run_config",
-    "make_vec_env",
+    "make_eval_env",
     "resume",
-    "run_name",
     "train",
-    "vecnormalize_path",
 ]
 
 #: Keys ``resume`` may change: how long to train and how to report, not what is trained.

@@ -51,8 +51,9 @@ import numpy as np
 
 from exoped_env.core.checks import check_positive
 from exoped_env.envs.rollout import Step, rollout
+from exoped_rl.config.env_kwargs import resolved_env_kwargs
 from exoped_rl.episodes import acting
-from exoped_rl.loading import LoadedPolicy
+from exoped_rl.loading import LoadedPolicy, resolve_policy
 
 PROTOCOLS = ("10mwt", "6mwt")
 DEFAULT_HEIGHTS = (1.55, 1.65, 1.75, 1.85, 1.95)  # m: the envs' pilot range in 10 cm steps
@@ -167,8 +168,6 @@ def patient_grid(heights: Sequence[float], bmis: Sequence[float]) -> list[Patien
 def env_defaults(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> dict[str, Any]:
     """Every keyword argument of ``env_id`` as the env will use it: the constructor's defaults,
     updated by the id's registered kwargs, then by ``env_kwargs``."""
-    from exoped_rl.config.env_kwargs import resolved_env_kwargs  # registers the ids
-
     out = resolved_env_kwargs(env_id, {})
     out.update(gym.spec(env_id).kwargs)
     out.update(env_kwargs or {})
@@ -228,8 +227,7 @@ def _label(policy: Any) -> str:
 def _driver(policy: Any, venv: Any, env_id: str, kwargs: Mapping[str, Any]) -> Any:
     """What drives ``venv``: baselines (and residual runs) are built on it, as they read the
     env they drive; a policy string is resolved first."""
-    from exoped_rl.evaluation import policy_on
-    from exoped_rl.loading import resolve_policy
+    from exoped_rl.evaluation import policy_on  # torch, SB3
 
     if isinstance(policy, str):
         probe = gym.make(env_id, **kwargs)
@@ -691,7 +689,7 @@ def evaluate_protocol(
     """Run ``protocol`` for every policy of ``specs`` on the same patients; write into ``out``
     ``<protocol>.csv``, ``<protocol>.md`` (table, references, command, wall-clock) and
     ``plots/<protocol>_*.png``. Env kwargs as ``exoped_rl.evaluation.evaluate`` takes them."""
-    from exoped_rl.evaluation import load_policies
+    from exoped_rl.evaluation import load_policies  # torch, SB3
 
     if protocol not in PROTOCOLS:
         raise ValueError(f"protocol must be one of {', '.join(PROTOCOLS)}, got {protocol!r}")

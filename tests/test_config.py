@@ -10,6 +10,9 @@ import yaml
 
 from exoped_rl import config as cfg
 from exoped_rl.config import config_from_dict, load_config
+from exoped_rl.config.env_kwargs import env_parameters
+from exoped_rl.config.hyperparams import OWN_HYPERPARAMS, SET_BY_TRAINING, hyperparams_model
+from exoped_rl.config.sources import dump_yaml
 from exoped_rl.config.validation import ConfigError
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -68,7 +71,7 @@ def test_minimal_config_gets_defaults():
     config = config_from_dict(MINIMAL)
     assert config.seed == 0
     assert config.env.id == "Exoped-v2"
-    assert isinstance(config.hyperparams, cfg.hyperparams_model("ppo"))
+    assert isinstance(config.hyperparams, hyperparams_model("ppo"))
     assert config.hyperparams.gamma == 0.99
 
 
@@ -174,12 +177,12 @@ def test_schema_fields_are_constructor_arguments_of_sb3():
         ("crossq", CrossQPolicy),
     ):
         accepted = set(hp.constructor_parameters(algo))
-        ours = set(cfg.hyperparams_model(algo).model_fields) - set(cfg.OWN_HYPERPARAMS)
+        ours = set(hyperparams_model(algo).model_fields) - set(OWN_HYPERPARAMS)
         assert set(hp.TYPES[algo]) <= ours <= accepted, algo
-        python_only = accepted - ours - set(cfg.SET_BY_TRAINING)
+        python_only = accepted - ours - set(SET_BY_TRAINING)
         assert python_only == {"rollout_buffer_class", "replay_buffer_class"} & accepted, algo
         policy_args = set(inspect.signature(policy.__init__).parameters)
-        assert schema._POLICY_KEYS[algo] | {"net_arch", "activation_fn"} <= policy_args, algo
+        assert schema.POLICY_KEYS[algo] | {"net_arch", "activation_fn"} <= policy_args, algo
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "tqc", "crossq"])
@@ -190,7 +193,7 @@ def test_unset_hyperparameters_are_sb3s_defaults(algo):
     defaults = {
         name: p.default
         for name, p in inspect.signature(ALGORITHMS[algo].__init__).parameters.items()
-        if name not in cfg.SET_BY_TRAINING and p.default is not p.empty
+        if name not in SET_BY_TRAINING and p.default is not p.empty
     }
     kwargs = algorithm_kwargs(config, n_actions=3)
     assert kwargs.pop("policy_kwargs") == {}
@@ -355,10 +358,10 @@ def test_bad_overrides(tmp_path, override, expected):
 
 
 def test_env_kwargs_names_come_from_the_constructor_signature():
-    names = set(cfg.env_parameters("ExopedObstacles-v2"))
+    names = set(env_parameters("ExopedObstacles-v2"))
     assert {"n_obstacles", "trip_penalty"} <= names  # the subclass's own
     assert {"fall_penalty", "kp", "render_mode"} <= names  # the base's, through **kwargs
-    assert "n_obstacles" not in cfg.env_parameters("Exoped-v2")
+    assert "n_obstacles" not in env_parameters("Exoped-v2")
 
 
 def test_unknown_env_kwarg_is_named_before_training(tmp_path):
@@ -416,9 +419,9 @@ def test_resolved_config_spells_out_every_env_kwarg_and_reloads_identically(tmp_
     config = load_config(CONFIGS / "ppo_obstacles.yaml")
     data = cfg.resolved(config)
     kwargs = data["env"]["kwargs"]
-    assert set(kwargs) == set(cfg.env_parameters("ExopedObstacles-v2")) - {"render_mode"}
+    assert set(kwargs) == set(env_parameters("ExopedObstacles-v2")) - {"render_mode"}
     assert data["env"]["kwargs_file"] is None
-    path = _write(tmp_path, cfg.dump_yaml(data))
+    path = _write(tmp_path, dump_yaml(data))
     again = load_config(path)
     assert cfg.resolved(again) == data
     assert again.hyperparams == config.hyperparams and again.policy == config.policy

@@ -24,6 +24,12 @@ Env kwargs are passed one to one to the env constructor. They come from ``env.kw
 (a flat YAML mapping, path relative to the config file, e.g. ``env/exoped.yaml``) updated by
 the inline ``env.kwargs``; their names are checked against the constructor's signature and
 their values by building the env once, all before any training starts.
+
+The package's modules, each name imported from the one that defines it: ``schema`` (the
+sections), ``hyperparams`` (the algorithms' hyperparameters), ``env_kwargs`` (checking the
+env kwargs), ``sources`` (YAML files and overrides), ``validation`` (``ConfigError``, the
+strict field types); this module reads whole configs (``load_config``, ``config_from_dict``,
+``resolved``, ``to_dict``, ``with_env_kwargs``).
 """
 
 from __future__ import annotations
@@ -34,69 +40,12 @@ from typing import Any
 
 from pydantic import BaseModel
 
-from exoped_rl.config.env_kwargs import (
-    check_env_kwargs,
-    env_parameters,
-    resolved_env_kwargs,
-    validate_env,
-)
-from exoped_rl.config.hyperparams import (
-    OWN_HYPERPARAMS,
-    SET_BY_TRAINING,
-    Algorithm,
-    Hyperparams,
-    NoiseConfig,
-    constructor_kwargs,
-    hyperparams_model,
-)
-from exoped_rl.config.schema import (
-    Config,
-    EnvConfig,
-    NormalizeConfig,
-    PolicyConfig,
-    ResidualConfig,
-    TrainConfig,
-)
-from exoped_rl.config.sources import (
-    apply_overrides,
-    dump_yaml,
-    load_yaml,
-    parse_override,
-    parse_value,
-    plain,
-)
+from exoped_rl.config.env_kwargs import check_env_kwargs, resolved_env_kwargs, validate_env
+from exoped_rl.config.schema import Config, EnvConfig
+from exoped_rl.config.sources import apply_overrides, load_yaml, plain
 from exoped_rl.config.validation import ConfigError, validated
 
-__all__ = [
-    "OWN_HYPERPARAMS",
-    "SET_BY_TRAINING",
-    "Algorithm",
-    "Config",
-    "ConfigError",
-    "EnvConfig",
-    "Hyperparams",
-    "NoiseConfig",
-    "NormalizeConfig",
-    "PolicyConfig",
-    "ResidualConfig",
-    "TrainConfig",
-    "apply_overrides",
-    "check_env_kwargs",
-    "config_from_dict",
-    "constructor_kwargs",
-    "dump_yaml",
-    "env_parameters",
-    "hyperparams_model",
-    "load_config",
-    "load_yaml",
-    "parse_override",
-    "parse_value",
-    "resolved",
-    "resolved_env_kwargs",
-    "to_dict",
-    "validate_env",
-    "with_env_kwargs",
-]
+__all__ = ["config_from_dict", "load_config", "resolved", "to_dict", "with_env_kwargs"]
 
 
 def config_from_dict(data: Any) -> Config:

@@ -95,19 +95,21 @@ def validate_env(
     max_episode_steps: int | None,
     residual: ResidualConfig | None = None,
 ) -> None:
-    """Build the env (and its residual baseline) once so that their own argument checks
-    fail now, naming the argument."""
+    """Build the env (and on it the baseline a residual corrects) once so that their own
+    argument checks fail now, naming the argument."""
     import gymnasium as gym
 
     import exoped_env  # noqa: F401
+    from policies import make_baseline
 
     try:
         env = gym.make(env_id, max_episode_steps=max_episode_steps, **kwargs)
     except (ValueError, TypeError) as e:
         raise ConfigError(f"env.kwargs: {e}") from None
-    if residual is not None:
-        try:
-            env = residual.wrap(env)
-        except ValueError as e:
-            raise ConfigError(f"env.residual: {e}") from None
-    env.close()
+    try:
+        if residual is not None:
+            make_baseline(residual.base, env)  # its scales are checked by ResidualConfig
+    except ValueError as e:
+        raise ConfigError(f"env.residual: {e}") from None
+    finally:
+        env.close()

@@ -29,8 +29,8 @@ _LAYERS = Annotated[tuple[Annotated[Int, interval(1)], ...], Field(min_length=1)
 
 
 class ResidualConfig(Section):
-    """Train a correction of a baseline's actions (``exoped_rl.residual``): the env gets
-    ``clip(baseline + scale * agent, -1, 1)``."""
+    """Train a correction of a baseline's actions (``exoped_rl.residual``: ``wrap``,
+    ``wrap_vec``): the env gets ``clip(baseline + scale * agent, -1, 1)``."""
 
     # a baseline spec of policies/, e.g. obstacle_aware or constant:step_length=0.8; the zero
     # action is that baseline's choice exactly
@@ -47,18 +47,6 @@ class ResidualConfig(Section):
 
         parse_baseline(base)  # a ValueError names the baseline and the known ones
         return base
-
-    def wrap(self, env: Any) -> Any:
-        """``env`` wrapped in the ``ResidualAction`` these settings describe."""
-        from exoped_rl.residual import ResidualAction
-
-        return ResidualAction(env, self.base, self.scale, self.step_time_scale)
-
-    def wrap_vec(self, venv: Any) -> Any:
-        """An SB3 ``VecEnv`` wrapped in the ``ResidualVecEnv`` these settings describe."""
-        from exoped_rl.residual import ResidualVecEnv
-
-        return ResidualVecEnv(venv, self.base, self.scale, self.step_time_scale)
 
 
 class EnvConfig(Section):
@@ -104,7 +92,7 @@ class PolicyConfig(Section):
     n_critics: Annotated[Int, interval(1, 10)] | None = None  # sac, td3
 
 
-_POLICY_KEYS = {  # PolicyConfig fields each algorithm accepts (besides the network)
+POLICY_KEYS = {  # PolicyConfig fields each algorithm accepts (besides the network)
     "ppo": {"log_std_init", "ortho_init"},
     "sac": {"log_std_init", "n_critics"},
     "td3": {"n_critics"},
@@ -165,7 +153,7 @@ class Config(Section):
     @model_validator(mode="after")
     def _fits_the_algorithm(self) -> Config:
         for name in ("log_std_init", "ortho_init", "n_critics"):
-            if getattr(self.policy, name) is not None and name not in _POLICY_KEYS[self.algo]:
+            if getattr(self.policy, name) is not None and name not in POLICY_KEYS[self.algo]:
                 raise ConfigError(f"policy.{name} does not apply to {self.algo}")
         arch = self.policy.net_arch
         if isinstance(arch, dict) and set(arch) != _NET_ARCH_KEYS[self.algo]:
