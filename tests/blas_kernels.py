@@ -29,17 +29,23 @@ KERNELS: dict[str, tuple[str, ...]] = {
     "SkylakeX": ("avx512f", "avx512cd", "avx512bw", "avx512dq", "avx512vl"),
 }
 
-#: The fast numeric tests: the core, the gait generator, kinematics, the planner, the drives
-#: and a batch equal to single envs.
+#: The fast numeric tests: the core, the gait generator, kinematics, the planner, the drives,
+#: the tick's parts and tasks, and a batch equal to single envs.
 NUMERIC_TESTS = (
-    "tests/test_checks.py",
-    "tests/test_core.py",
-    "tests/test_planner.py",
-    "tests/test_kinematics.py",
-    "tests/test_gait.py",
-    "tests/test_gait_batch.py",
-    "tests/test_actuators.py",
-    "tests/test_batched.py",
+    "tests/core/test_checks.py",
+    "tests/core/test_core.py",
+    "tests/core/test_planner.py",
+    "tests/core/test_kinematics.py",
+    "tests/core/test_gait.py",
+    "tests/core/test_gait_batch.py",
+    "tests/core/test_actuators.py",
+    "tests/sim/test_sim_physics.py",
+    "tests/sim/test_sim_setpoints.py",
+    "tests/sim/test_sim_drives.py",
+    "tests/tasks/test_tasks_command.py",
+    "tests/tasks/test_tasks_obstacles.py",
+    "tests/tasks/test_task_interface.py",
+    "tests/envs/test_batched.py",
 )
 
 _ROOT = Path(__file__).resolve().parent.parent

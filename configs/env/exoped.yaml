@@ -1,5 +1,5 @@
 # Keyword arguments of exoped_env.envs.exoped.ExopedEnv (Exoped-v2), one to one, with their defaults.
-# Units and meanings: the class docstring (exoped_env/envs/exoped.py). tests/test_env.py keeps this in sync.
+# Units and meanings: the class docstring (exoped_env/envs/exoped.py). tests/envs/test_env.py keeps this in sync.
 render_mode: null
 width: 480
 height: 480

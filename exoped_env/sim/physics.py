@@ -24,7 +24,7 @@ __all__ = ["BatchPhysics", "PhysicsTick", "default_threads"]
 _CTRL = int(mujoco.mjtState.mjSTATE_CTRL)
 # Model fields in which models built from one spec for pilots of other sizes differ: lengths,
 # masses and inertias, and what the compiler derives from them (set_model copies them all, so
-# no mj_setConst is needed). tests/test_batched.py checks that nothing else differs.
+# no mj_setConst is needed). tests/envs/test_batched.py checks that nothing else differs.
 PATIENT_FIELDS = (
     "body_pos",
     "body_ipos",

@@ -11,7 +11,7 @@ from exoped_rl.config import load_config
 from exoped_rl.config.validation import ConfigError
 from exoped_rl.job import JobConfig, JobEvaluate, JobTrain, load_job
 
-MAIN = Path(__file__).resolve().parent.parent / "configs" / "main.yaml"
+MAIN = Path(__file__).resolve().parents[2] / "configs" / "main.yaml"
 
 
 def _job(tmp_path: Path, **sections: object) -> Path:

@@ -16,7 +16,7 @@ from pathlib import Path
 
 import exoped_env.core
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 CORE_DIR = Path(exoped_env.core.__file__).parent
 CORE_MODULES = sorted(m.name for m in pkgutil.iter_modules([str(CORE_DIR)]))
 BLOCKED = ("gymnasium", "mujoco", "torch", "stable_baselines3")
@@ -33,7 +33,7 @@ BLOCKER = textwrap.dedent(
     class Blocker:
         def find_spec(self, name, path=None, target=None):
             if name.partition(".")[0] in BLOCKED:
-                raise ImportError(f"{{name}} is not available (blocked by tests/test_core.py)")
+                raise ImportError(f"{{name}} is not available (blocked by tests/core/test_core.py)")
             return None
 
 
@@ -179,7 +179,7 @@ def test_the_package_imports_without_gymnasium_and_the_blocker_blocks():
         try:
             import exoped_env.envs.exoped  # needs gymnasium and mujoco
         except ImportError as error:
-            assert "blocked by tests/test_core.py" in str(error), error
+            assert "blocked by tests/core/test_core.py" in str(error), error
         else:
             raise AssertionError("exoped_env.envs.exoped imported with gymnasium blocked")
         print("ok")

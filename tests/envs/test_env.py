@@ -24,7 +24,7 @@ from exoped_env.envs.exoped import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTest
 from exoped_env.envs.face import keyword_defaults
 
 IDS = ("Exoped-v2", "ExopedObstacles-v2")
-CONFIGS = Path(__file__).resolve().parents[1] / "configs" / "env"
+CONFIGS = Path(__file__).resolve().parents[2] / "configs" / "env"
 
 
 def action_for(env: gym.Env, params: GaitParams) -> np.ndarray:

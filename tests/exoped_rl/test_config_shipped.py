@@ -17,7 +17,7 @@ from exoped_rl.config.env_kwargs import env_parameters, resolved_env_kwargs
 from exoped_rl.config.sources import dump_yaml, load_yaml
 from exoped_rl.job import load_job
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ROOT / "configs"
 
 # --- the values under the old schema ---------------------------------------------------------

@@ -22,7 +22,7 @@ from exoped_rl.config.validation import ConfigError
 from exoped_rl.run_folder import list_checkpoints
 from exoped_rl.training import TrainingError, TrainingInterrupted, resume, train
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "configs" / "smoke.yaml"
 #: Extra overrides making configs/smoke.yaml (PPO) a tiny run of each algorithm.
 ALGORITHMS = {

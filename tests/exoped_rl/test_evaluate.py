@@ -22,7 +22,7 @@ from exoped_rl.grid import grid_search, parse_values, policy_spec
 from exoped_rl.loading import EvaluationError, detect_algorithm
 from policies import make_baseline
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 SHORT = 40  # ticks per episode in these tests
 
 

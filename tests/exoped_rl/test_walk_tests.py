@@ -26,7 +26,7 @@ from exoped_rl.walk_tests import (
     ten_metre_walk,
 )
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 HEIGHTS = (1.55, 1.95)  # m: the ends of the pilot range
 BMI = 24.0  # kg/m^2
 MARKS = (0.2, 0.6)  # m: a short timed section

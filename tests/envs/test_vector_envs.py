@@ -24,7 +24,7 @@ N_ENVS = 2
 SEED = 42
 STEPS = 50
 NOISE = 0.02  # rad, rad/s: reset noise, so that each worker's seed shows in its start
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def _factories(env_id: str) -> list:

@@ -17,7 +17,7 @@ from exoped_rl.loading import load_model
 from exoped_rl.residual import ResidualAction, ResidualPolicy, check_scale, compose
 from policies import make_baseline
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 TICKS = 120
 
 

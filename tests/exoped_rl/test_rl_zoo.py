@@ -10,7 +10,7 @@ import pytest
 import yaml
 from torch import nn
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 ZOO_CONFIG = ROOT / "configs" / "zoo" / "ppo.yml"
 PROJECT_CONFIGS = {
     "Exoped-v2": ROOT / "configs" / "ppo_exoped.yaml",

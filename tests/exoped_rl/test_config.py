@@ -15,7 +15,7 @@ from exoped_rl.config.hyperparams import OWN_HYPERPARAMS, SET_BY_TRAINING, hyper
 from exoped_rl.config.sources import dump_yaml
 from exoped_rl.config.validation import ConfigError
 
-ROOT = Path(__file__).resolve().parent.parent
+ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ROOT / "configs"
 TRAINING_CONFIGS = sorted(p for p in CONFIGS.glob("*.yaml") if p.name != "main.yaml")
 
