@@ -5,7 +5,6 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from exoped_rl.cli.evaluate import *  # noqa: E402, F403  (the module's names, for tests and users)
 from exoped_rl.cli.evaluate import main  # noqa: E402
 
 if __name__ == "__main__":
