@@ -15,6 +15,6 @@ fi
 # The CPU build of torch first and pinned: an unpinned torch pulls a CUDA build of several GB.
 "$VENV/bin/python" -m pip install --quiet torch==2.13.0 -c constraints.txt
 # The envs need numpy, Gymnasium and MuJoCo alone; the extras add training, plots, the study's
-# statistics, RL Baselines3 Zoo and the test tools (pyproject.toml).
-"$VENV/bin/python" -m pip install --quiet -e ".[train,plots,study,zoo,dev]" -c constraints.txt
+# statistics, RL Baselines3 Zoo, Ray Tune and Optuna (cluster) and the test tools (pyproject.toml).
+"$VENV/bin/python" -m pip install --quiet -e ".[train,plots,study,zoo,cluster,dev]" -c constraints.txt
 echo "$want" > "$stamp"

@@ -345,7 +345,7 @@ if root is None or not root.resolve().is_relative_to(venv):
 names = []
 for path in sorted(root.rglob("*.yaml")):
     name = path.relative_to(root)
-    if name.parts[0] == "env" or name.name == "main.yaml":  # env kwargs, the job file
+    if name.parts[0] in ("env", "studies") or name.name == "main.yaml":  # not training configs
         continue
     config = load_config(name)  # a relative name: from the shipped folder
     kwargs_file = config.env.kwargs_file
