@@ -33,6 +33,7 @@ from benchmarks.harness import (
     Contender,
     Goal,
     format_report,
+    loop_rate,
     machine_info,
     paired_ratio,
     progress,
@@ -104,14 +105,14 @@ def single_rtf(env_id: str, sim_seconds: float) -> Contender:
         actions = rng.uniform(space.low, space.high, (steps, *space.shape)).astype(space.dtype)
         key, what = "walker_rtf", f"random actions (dt {dt} s)"
 
+    def step(action: np.ndarray) -> None:
+        _, _, terminated, truncated, _ = env.step(action)
+        if terminated or truncated:
+            env.reset()
+
     def measure() -> float:
         env.reset(seed=0)
-        start = time.perf_counter()
-        for action in actions:
-            _, _, terminated, truncated, _ = env.step(action)
-            if terminated or truncated:
-                env.reset()
-        return steps * dt / (time.perf_counter() - start)
+        return loop_rate(step, actions, dt)
 
     return Contender(key, f"{env_id} real-time factor, {what}", "sim s / wall s", measure)
 
@@ -126,10 +127,7 @@ def vector_rate(n: int, steps: int, nthread: int) -> tuple[Contender, Contender]
     actions = rng.uniform(-1.0, 1.0, (steps, n, 3))
 
     def env_rate() -> float:
-        start = time.perf_counter()
-        for a in actions:
-            venv.step(a)
-        return steps * n / (time.perf_counter() - start)
+        return loop_rate(venv.step, actions, n)
 
     core = venv.core
     physics = BatchPhysics(core.model, n, core.n_substeps, nthread)
@@ -138,10 +136,7 @@ def vector_rate(n: int, steps: int, nthread: int) -> tuple[Contender, Contender]
     ctrl[:] = 0.0  # standing setpoints, held
 
     def bare_rate() -> float:
-        start = time.perf_counter()
-        for _ in range(steps):
-            physics.tick(ctrl)
-        return steps * n / (time.perf_counter() - start)
+        return loop_rate(lambda _: physics.tick(ctrl), range(steps), n)
 
     return (
         Contender(
@@ -173,10 +168,7 @@ def subproc_rate(env_id: str, steps: int) -> tuple[Contender, Any]:
     actions = actions.astype(space.dtype)
 
     def measure() -> float:
-        start = time.perf_counter()
-        for action in actions:
-            venv.step(action)
-        return steps * venv.num_envs / (time.perf_counter() - start)
+        return loop_rate(venv.step, actions, venv.num_envs)
 
     key = "exoped" if env_id == EXOPED_ID else "walker"
     contender = Contender(

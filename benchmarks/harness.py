@@ -19,6 +19,7 @@ import platform
 import statistics
 import subprocess
 import sys
+import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any, NamedTuple
@@ -71,6 +72,15 @@ def interleave(
             gc.collect()
             values[contender.name].append(float(contender.measure()))
     return values
+
+
+def loop_rate(step: Callable[[Any], object], inputs: Sequence[Any], per_call: float) -> float:
+    """Units per second of ``step`` called on each of ``inputs`` in turn, ``per_call`` units
+    a call (env steps of all envs, simulated seconds): the timed loop of a rate contender."""
+    start = time.perf_counter()
+    for item in inputs:
+        step(item)
+    return len(inputs) * per_call / (time.perf_counter() - start)
 
 
 def paired_ratio(numerator: Sequence[float], denominator: Sequence[float]) -> float:

@@ -115,3 +115,11 @@ def test_the_stride_benchmark_prints_its_ratio():
     )
     assert done.returncode == 0, done.stderr
     assert "median ratio stride/tick" in done.stdout
+
+
+def test_loop_rate_calls_each_input_in_turn_and_divides_by_the_clock(monkeypatch):
+    ticks = iter([10.0, 12.0])  # s: the loop takes 2 s
+    monkeypatch.setattr(harness.time, "perf_counter", lambda: next(ticks))
+    seen = []
+    assert harness.loop_rate(seen.append, [3, 1, 2], per_call=8.0) == 3 * 8.0 / 2.0
+    assert seen == [3, 1, 2]
