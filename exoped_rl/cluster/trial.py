@@ -67,6 +67,7 @@ def connect(address: str | None, num_cpus: int | None = None) -> bool:
     """Join the Ray cluster at ``address`` (``auto``, ``ray://host:port``, ``host:port``), or
     start a local instance with ``num_cpus`` (default: this machine's cores) when it is None.
     Returns whether this call started Ray (then the caller shuts it down)."""
+    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray reports nothing outside
     import ray
 
     if ray.is_initialized():
