@@ -26,7 +26,7 @@ from pathlib import Path
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(
         prog="exoped-study",
-        description=__doc__.split("\n\n")[0],
+        description="Learning studies and sweeps on Ray Tune, and the study's held-out report.",
         formatter_class=argparse.RawDescriptionHelpFormatter,
         epilog="\n\n".join(__doc__.split("\n\n")[1:]),
     )
@@ -39,7 +39,13 @@ def _parser() -> argparse.ArgumentParser:
         p.add_argument("--out", type=Path, help=f"the {what} folder (default: the file's out)")
         if name == "run":
             p.add_argument("--no-report", action="store_true", help="train only")
-    p = sub.add_parser("report", help="the study's report (or exoped_rl.study's with --runs)")
+    p = sub.add_parser(
+        "report",
+        help="the study's report (or exoped_rl.study's with --runs)",
+        description="The report of a study file; with --runs RUNS --out REPORT instead of a "
+        "file, exoped_rl.study's report over a folder of run folders (its --help: "
+        "python -m exoped_rl.study --help).",
+    )
     p.add_argument("file", type=Path, help="the study YAML")
     p.add_argument("--out", type=Path, help="the study folder (default: the file's out)")
     return parser
