@@ -284,7 +284,8 @@ def run_trial(
             env=env,
             preexec_fn=_dies_with_parent(),
         )
-        os.sched_setaffinity(proc.pid, cores)  # before it builds its envs; children inherit
+        with contextlib.suppress(ProcessLookupError):  # it may have failed at once
+            os.sched_setaffinity(proc.pid, cores)  # before it builds its envs; children inherit
         attempt = {
             **node_record(),
             "pid": proc.pid,
