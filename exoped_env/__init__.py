@@ -20,7 +20,7 @@ try:
 except ImportError:  # the numpy-only core is usable without Gymnasium (and MuJoCo)
     gymnasium = None
 
-__version__ = "0.4.0"
+__version__ = "0.5.0"
 
 MAX_EPISODE_STEPS = 1000  # control ticks: 20 s at the default 20 ms tick
 WALK_TEST_MAX_EPISODE_STEPS = 18000  # control ticks: the walk test's 360 s at 20 ms
