@@ -95,6 +95,10 @@ def test_the_shipped_example_study_and_sweep_load():
     assert len(grid(study)) == 4
     sweep = load_sweep(ROOT / "configs" / "studies" / "tiny_sweep.yaml")
     assert sweep.trials == 4
+    level = load_study(ROOT / "configs" / "studies" / "study3_level.yaml")
+    points = grid(level)  # each run's training config checked with the study's overrides
+    assert [p.seed for p in points] == [0, 1, 2, 3, 4] and level.test.episodes == 100
+    assert {p.env_id for p in points} == {"Exoped-v2"}
 
 
 @pytest.mark.parametrize(
