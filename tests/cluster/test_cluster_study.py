@@ -106,11 +106,16 @@ def test_a_tiny_study_runs_to_a_report_and_again_trains_nothing(tmp_path):
         )
 
 
-def _checkpointed_pid(study: Path) -> int | None:
-    """The train.py of the first attempt once its run folder holds a checkpoint."""
+def _checkpointed_pid(study: Path, before: int) -> int | None:
+    """The train.py of the first attempt once its run folder holds a checkpoint of fewer than
+    ``before`` steps (so that the run is surely still training when it is killed)."""
     for run in (study / "runs").glob("*/*"):
         node = run / "node.json"
-        if node.is_file() and list((run / "checkpoints").glob("step_*/model.zip")):
+        steps = [
+            int(c.parent.name.removeprefix("step_"))
+            for c in (run / "checkpoints").glob("step_*/model.zip")
+        ]
+        if node.is_file() and steps and min(steps) < before:
             return json.loads(node.read_text())["attempts"][0]["pid"]
     return None
 
@@ -119,7 +124,8 @@ def _checkpointed_pid(study: Path) -> int | None:
 @pytest.mark.timeout(600)
 def test_a_killed_trial_is_retried_from_its_checkpoint_and_counted_once(tmp_path):
     config = {"name": "a", "config": SMOKE, "set": ["train.checkpoint_freq=256"]}
-    path = write_study(tmp_path, [config], [0], steps=4096)
+    budget = 16384  # env steps; killed at a checkpoint before 1/4 of them, well inside the run
+    path = write_study(tmp_path, [config], [0], steps=budget)
     study = tmp_path / "study"
     proc = subprocess.Popen(
         [sys.executable, "-m", "exoped_rl.cli.study", "run", str(path), "--num-cpus", "1"],
@@ -132,7 +138,7 @@ def test_a_killed_trial_is_retried_from_its_checkpoint_and_counted_once(tmp_path
     try:
         while proc.poll() is None:
             if killed is None:
-                killed = _checkpointed_pid(study)
+                killed = _checkpointed_pid(study, before=budget // 4)
                 if killed is not None:
                     os.kill(killed, signal.SIGKILL)
             try:
@@ -149,7 +155,7 @@ def test_a_killed_trial_is_retried_from_its_checkpoint_and_counted_once(tmp_path
     commands = (run / "command.txt").read_text().splitlines()
     assert len(commands) == 2 and "--resume" in commands[1] and str(run) in commands[1]
     status = json.loads((run / "status.json").read_text())
-    assert status["state"] == "complete" and status["num_timesteps"] >= 4096
+    assert status["state"] == "complete" and status["num_timesteps"] >= budget
     attempts = json.loads((run / "node.json").read_text())["attempts"]
     assert [a["returncode"] for a in attempts] == [-signal.SIGKILL, 0]
     assert attempts[0]["pid"] == killed
