@@ -124,7 +124,7 @@ def _checkpointed_pid(study: Path, before: int) -> int | None:
 @pytest.mark.timeout(600)
 def test_a_killed_trial_is_retried_from_its_checkpoint_and_counted_once(tmp_path):
     config = {"name": "a", "config": SMOKE, "set": ["train.checkpoint_freq=256"]}
-    budget = 16384  # env steps; killed at a checkpoint before 1/4 of them, well inside the run
+    budget = 8192  # env steps; killed at a checkpoint before 1/4 of them, well inside the run
     path = write_study(tmp_path, [config], [0], steps=budget)
     study = tmp_path / "study"
     proc = subprocess.Popen(
