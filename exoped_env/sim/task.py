@@ -46,7 +46,6 @@ class TickOutcome(NamedTuple):
     x_after: np.ndarray  # (N,) m, after it (x_before where the physics failed)
     jerk: np.ndarray  # (N, n, 6) m/s^3, the planned trajectories' jerk
     audit: dict[str, np.ndarray]  # the drives' (and arms') measures of the tick
-    stepped: np.ndarray | None  # (N,) bool: the envs stepped (None: all)
 
 
 class Task:

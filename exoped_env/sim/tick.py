@@ -229,7 +229,6 @@ class ExopedBatch:
         self.n_obs = size(self.observation_structure)
         self._inverse_obs_scale = inverse_scale(self.observation_structure)
         self._set_up_rows()
-        self.task_list = list(tasks)
         self.tasks = {task.name: task for task in tasks}
         for task in tasks:
             task.bind(self)
@@ -311,7 +310,7 @@ class ExopedBatch:
         self.drives.reset(ids)
         if self.arms is not None:
             self.arms.reset(ids)
-        for task in self.task_list:
+        for task in self.tasks.values():
             task.reset(ids, self.rngs)
         self.episode_ticks[ids] = 0
         self.physics.batch.forward(ids)
@@ -342,7 +341,7 @@ class ExopedBatch:
 
     def _row_owners(self) -> list[Any]:
         """This batch and its parts that hold per-env state (each names it in ROW_STATE)."""
-        parts = [self.setpoints, self.drives, *(t for t in self.task_list if t.ROW_STATE)]
+        parts = [self.setpoints, self.drives, *(t for t in self.tasks.values() if t.ROW_STATE)]
         parts += [] if self.arms is None else [self.arms]
         return [self, *parts]
 
@@ -406,21 +405,20 @@ class ExopedBatch:
             x_after=x_after,
             jerk=plan["jerk"],
             audit=audit,
-            stepped=stepped,
         )
         terminated = ~ok
-        for task in self.task_list:
+        for task in self.tasks.values():
             task.advance(outcome)
             ends = task.terminated(outcome)
             if ends is not None:
                 terminated = terminated | ends
         terms: dict[str, np.ndarray] = {}
-        for task in self.task_list:
+        for task in self.tasks.values():
             terms = task.reward_terms(terms, outcome, terminated)
-        for task in self.task_list:
+        for task in self.tasks.values():
             task.end_tick(stepped, self.rngs)
         info: dict[str, np.ndarray] = {}
-        for task in self.task_list:
+        for task in self.tasks.values():
             info.update(task.info(outcome))
         reward = np.zeros(self.n_envs)
         for name, value in terms.items():
@@ -459,7 +457,7 @@ class ExopedBatch:
         """The observation of every env's current state, ``(N, n_obs)``, a new array."""
         s = self.observation_structure
         obs = np.empty((self.n_envs, self.n_obs))
-        for task in self.task_list:
+        for task in self.tasks.values():
             task.observe(obs)
         obs[:, s["pilot_height"].index.start] = self.patients.height
         obs[:, s["pilot_mass"].index.start] = self.patients.mass

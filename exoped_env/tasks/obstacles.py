@@ -125,7 +125,6 @@ class ObstacleCourse(Task):
         add_trip_sensors(spec, self.settings.n_obstacles)
 
     def observation(self, start: int) -> dict[str, ObsField]:
-        self._start = start
         return obstacle_observation(self.settings.n_obstacles_observed, start)
 
     def bind(self, tick) -> None:
@@ -140,6 +139,7 @@ class ObstacleCourse(Task):
         self.new_trips = np.zeros(n, dtype=np.int64)
         self._found_cols, self._normal_cols = _trip_sensor_columns(tick.model, k)
         self._root_x = int(tick.index.root_qpos[0])
+        self._start = tick.observation_structure["obstacle_0_distance"].index.start
 
     def reset(self, ids: np.ndarray, rngs: list[np.random.Generator]) -> None:
         """A new course for each of envs ``ids``, drawn from its generator."""

@@ -41,13 +41,13 @@ class WalkTestClock(Task):
     Settings = WalkTestSettings
 
     def observation(self, start: int) -> dict[str, ObsField]:
-        self._column = start
         return elapsed_time_observation(start, self.settings.test_duration)
 
     def bind(self, tick) -> None:
         super().bind(tick)
         check_number("test_duration", self.settings.test_duration, tick.dt, 86400.0, "s")
         self._ticks = int(round(self.settings.test_duration / tick.dt))
+        self._column = tick.observation_structure["elapsed_time"].index.start
 
     @property
     def episode_ticks(self) -> int:

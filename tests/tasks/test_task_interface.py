@@ -34,12 +34,12 @@ class Upright(Task):
     ROW_STATE = ("pitch",)
 
     def observation(self, start):
-        self._column = start
         return fields([("pitch_deg", 1, "deg", 90.0, "torso pitch")], start)
 
     def bind(self, tick):
         super().bind(tick)
         self.pitch = np.zeros(tick.n_envs)
+        self._column = tick.observation_structure["pitch_deg"].index.start
 
     def advance(self, outcome):
         self.pitch = np.degrees(self.tick.physics.qpos[:, self.tick.index.root_qpos[2]])

@@ -27,7 +27,6 @@ def _outcome(speed: np.ndarray, dt: float) -> TickOutcome:
         x_after=speed * dt,
         jerk=np.zeros((n, 1, 6)),
         audit={},
-        stepped=None,
     )
 
 
