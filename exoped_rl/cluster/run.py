@@ -23,7 +23,6 @@ retry resuming the run folder the same way.
 
 from __future__ import annotations
 
-import datetime as dt
 import json
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -32,8 +31,8 @@ from typing import Any, NamedTuple
 from exoped_rl.cluster.config import GridPoint, StudyConfig, grid
 from exoped_rl.cluster.trial import (
     NODE_FILE,
-    connect,
     find_run,
+    fit,
     is_finished,
     run_state,
     run_trial,
@@ -130,27 +129,18 @@ def run_study(
     ]
     from ray import tune
 
-    started = connect(address, num_cpus)
-    try:
-        tuner = tune.Tuner(
-            tune.with_resources(study_trial, {"cpu": study.resources.cpus}),
-            param_space={"point": tune.grid_search(points)},
-            tune_config=tune.TuneConfig(
-                num_samples=1, trial_name_creator=_trial_name, trial_dirname_creator=_trial_name
-            ),
-            run_config=tune.RunConfig(
-                name=f"{study.name}_{dt.datetime.now():%Y%m%d-%H%M%S}",
-                storage_path=str(out / "tune"),
-                failure_config=tune.FailureConfig(max_failures=study.retries),
-                verbose=1,
-            ),
-        )
-        results = tuner.fit()
-    finally:
-        if started:
-            import ray
-
-            ray.shutdown()
+    results = fit(
+        tune.with_resources(study_trial, {"cpu": study.resources.cpus}),
+        name=study.name,
+        out=out,
+        retries=study.retries,
+        address=address,
+        num_cpus=num_cpus,
+        param_space={"point": tune.grid_search(points)},
+        tune_config=tune.TuneConfig(
+            num_samples=1, trial_name_creator=_trial_name, trial_dirname_creator=_trial_name
+        ),
+    )
     failed = sorted(r.config["point"]["name"] for r in results if r.error is not None)
     trained = sorted(p.name for p in todo if p.name not in failed)
     return StudyOutcome(trained, skipped, failed)

@@ -82,6 +82,41 @@ def connect(address: str | None, num_cpus: int | None = None) -> bool:
     return True
 
 
+def fit(
+    trainable: Any,
+    *,
+    name: str,
+    out: Path,
+    retries: int,
+    address: str | None,
+    num_cpus: int | None,
+    **tuner: Any,
+) -> Any:
+    """Run a Tune experiment of ``trainable`` on the cluster at ``address`` (or a local Ray
+    instance of ``num_cpus`` CPUs, shut down at the end): Tune's state in ``out/tune``, each
+    failed trial retried ``retries`` times; ``tuner`` are ``tune.Tuner``'s other arguments.
+    Returns Tune's ``ResultGrid``."""
+    from ray import tune
+
+    started = connect(address, num_cpus)
+    try:
+        return tune.Tuner(
+            trainable,
+            run_config=tune.RunConfig(
+                name=f"{name}_{dt.datetime.now():%Y%m%d-%H%M%S}",
+                storage_path=str(out / "tune"),
+                failure_config=tune.FailureConfig(max_failures=retries),
+                verbose=1,
+            ),
+            **tuner,
+        ).fit()
+    finally:
+        if started:
+            import ray
+
+            ray.shutdown()
+
+
 def node_record() -> dict[str, Any]:
     """Where this process runs: Ray's node id and address, the host name."""
     import ray

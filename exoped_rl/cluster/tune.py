@@ -21,14 +21,13 @@ the budget and validation episodes are the config's own, not the sweep's.
 
 from __future__ import annotations
 
-import datetime as dt
 import json
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any, NamedTuple
 
 from exoped_rl.cluster.config import Param, SweepConfig, sweep_overrides
-from exoped_rl.cluster.trial import connect, find_run, run_trial
+from exoped_rl.cluster.trial import find_run, fit, run_trial
 
 __all__ = ["METRIC", "SweepOutcome", "best_config", "run_sweep", "search_space", "sweep_trial"]
 
@@ -137,34 +136,24 @@ def run_sweep(
         grace_period=sweep.scheduler.grace_period,
         reduction_factor=sweep.scheduler.reduction_factor,
     )
-    started = connect(address, num_cpus)
-    try:
-        tuner = tune.Tuner(
-            tune.with_resources(
-                tune.with_parameters(sweep_trial, sweep=sweep),
-                {"cpu": sweep.resources.cpus},
-            ),
-            param_space=search_space(sweep.space),
-            tune_config=tune.TuneConfig(
-                metric=METRIC,
-                mode="max",
-                search_alg=OptunaSearch(seed=sweep.search.seed),
-                scheduler=scheduler,
-                num_samples=sweep.trials,
-            ),
-            run_config=tune.RunConfig(
-                name=f"{sweep.name}_{dt.datetime.now():%Y%m%d-%H%M%S}",
-                storage_path=str(out / "tune"),
-                failure_config=tune.FailureConfig(max_failures=sweep.retries),
-                verbose=1,
-            ),
-        )
-        results = tuner.fit()
-    finally:
-        if started:
-            import ray
-
-            ray.shutdown()
+    results = fit(
+        tune.with_resources(
+            tune.with_parameters(sweep_trial, sweep=sweep), {"cpu": sweep.resources.cpus}
+        ),
+        name=sweep.name,
+        out=out,
+        retries=sweep.retries,
+        address=address,
+        num_cpus=num_cpus,
+        param_space=search_space(sweep.space),
+        tune_config=tune.TuneConfig(
+            metric=METRIC,
+            mode="max",
+            search_alg=OptunaSearch(seed=sweep.search.seed),
+            scheduler=scheduler,
+            num_samples=sweep.trials,
+        ),
+    )
     best = results.get_best_result(metric=METRIC, mode="max", scope="all")
     params = {k: _plain(best.config[k]) for k in sweep.space}
     value = float(best.metrics_dataframe[METRIC].max())
