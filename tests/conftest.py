@@ -18,6 +18,30 @@ def pytest_configure(config: pytest.Config) -> None:
 
 
 @pytest.fixture
+def run_main(capsys):
+    """A function running a command line's ``main(args)`` in this process (no interpreter
+    and torch start per call): a CompletedProcess with its exit code (argparse's usage
+    SystemExit included) and output. The SIGTERM handler train.py installs is put back."""
+    import signal
+    import subprocess
+
+    def run(main, *args) -> subprocess.CompletedProcess:
+        args = [str(a) for a in args]
+        capsys.readouterr()
+        sigterm = signal.getsignal(signal.SIGTERM)
+        try:
+            code = main(args)
+        except SystemExit as e:
+            code = e.code
+        finally:
+            signal.signal(signal.SIGTERM, sigterm)
+        out = capsys.readouterr()
+        return subprocess.CompletedProcess(args, code, out.out, out.err)
+
+    return run
+
+
+@pytest.fixture
 def tiny_stride_run(tmp_path):
     """A function training a 64-stride PPO run per stride (smoke config, 150-tick episodes)
     with extra ``KEY=VALUE`` overrides; returns its run folder."""

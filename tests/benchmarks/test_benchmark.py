@@ -74,7 +74,9 @@ def test_machine_info_names_the_software():
 
 @pytest.mark.slow
 @pytest.mark.timeout(600)
-def test_the_batch_benchmark_measures_every_contender_and_goal():
+def test_the_batch_benchmark_measures_every_contender_and_goal(monkeypatch):
+    # the wiring of every contender and goal, not their numbers: one PPO rollout of 512 steps
+    monkeypatch.setattr(batch, "ROLLOUT", 512)
     sizes = batch.BatchSizes(
         vector_steps=5,
         subproc_steps=5,

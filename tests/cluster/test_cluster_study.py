@@ -1,5 +1,6 @@
-"""End-to-end studies on Ray: a tiny grid to its report and again, a trial killed and
-retried from its checkpoint, a two-node cluster on this machine (each slow: 1-3 min)."""
+"""End-to-end study on Ray (slow, 2-3 min): the tiny study on a two-node cluster on this
+machine, one trial killed and retried from its checkpoint, to a report; then again, training
+nothing. (A local instance started for a study: the sweep's test.)"""
 
 from __future__ import annotations
 
@@ -13,6 +14,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+
+from exoped_rl.run_folder import list_checkpoints
 
 pytest.importorskip("ray.tune")
 pytest.importorskip("optuna")
@@ -73,98 +76,47 @@ def report_of(study: Path) -> dict:
     return json.loads((study / "report" / "study.json").read_text())
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(600)
-def test_a_tiny_study_runs_to_a_report_and_again_trains_nothing(tmp_path):
-    path = write_study(tmp_path, TWO_CONFIGS, [0, 1])
-    study = tmp_path / "study"
-    first = study_cli("run", str(path), "--num-cpus", "2")
-    assert "t: 4 trained, 0 finished before, 0 failed" in first.stdout
-    folders, logs = run_folders(study), sorted((study / "logs").iterdir())
-    assert len(folders) == 4 and all(len(c.splitlines()) == 1 for c in folders.values())
-    report = report_of(study)
-    assert set(report["tasks"]) == {"a", "b"}
-    for label in ("a", "b"):
-        task = report["tasks"][label]["Exoped-v2"]
-        assert len(task["runs"]) == 2
-        assert set(task["statistics"]) == {"PPO", "gait_library"}
-        assert task["statistics"]["PPO"]["episodes"] == 4  # 2 runs x 2 test episodes
-    assert [r["state"] for r in report["trials"]] == ["complete"] * 4
-    assert "## Trials" in (study / "report" / "results.md").read_text()
-    texts = {p: p.read_text() for p in logs}
-
-    second = study_cli("run", str(path), "--num-cpus", "2")
-    assert "t: 0 trained, 4 finished before, 0 failed" in second.stdout
-    assert "Started a local Ray instance" not in second.stdout + second.stderr
-    assert run_folders(study) == folders  # no new folder, no train.py --resume line
-    assert {p: p.read_text() for p in sorted((study / "logs").iterdir())} == texts
-    again = report_of(study)
-    for label in ("a", "b"):
-        assert (
-            again["tasks"][label]["Exoped-v2"]["statistics"]
-            == (report["tasks"][label]["Exoped-v2"]["statistics"])
-        )
-
-
-def _checkpointed_pid(study: Path, before: int) -> int | None:
-    """The train.py of the first attempt once its run folder holds a checkpoint of fewer than
-    ``before`` steps (so that the run is surely still training when it is killed)."""
-    for run in (study / "runs").glob("*/*"):
-        node = run / "node.json"
-        steps = [
-            int(c.parent.name.removeprefix("step_"))
-            for c in (run / "checkpoints").glob("step_*/model.zip")
-        ]
-        if node.is_file() and steps and min(steps) < before:
-            return json.loads(node.read_text())["attempts"][0]["pid"]
+def _checkpointed_pid(run: Path, before: int) -> int | None:
+    """The train.py of the run's first attempt once the run folder holds a complete
+    checkpoint of fewer than ``before`` steps (so that the run is surely still training when
+    it is killed; a checkpoint being written is a ``step_<N>.tmp`` folder, not counted)."""
+    node = run / "node.json"
+    steps = [step for step, _ in list_checkpoints(run / "checkpoints")]
+    if node.is_file() and steps and min(steps) < before:
+        return json.loads(node.read_text())["attempts"][0]["pid"]
     return None
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(600)
-def test_a_killed_trial_is_retried_from_its_checkpoint_and_counted_once(tmp_path):
-    config = {"name": "a", "config": SMOKE, "set": ["train.checkpoint_freq=256"]}
-    budget = 8192  # env steps; killed at a checkpoint before 1/4 of them, well inside the run
-    path = write_study(tmp_path, [config], [0], steps=budget)
-    study = tmp_path / "study"
-    proc = subprocess.Popen(
-        [sys.executable, "-m", "exoped_rl.cli.study", "run", str(path), "--num-cpus", "1"],
-        cwd=ROOT,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.STDOUT,
-        text=True,
-    )
-    killed = None
-    try:
-        while proc.poll() is None:
-            if killed is None:
-                killed = _checkpointed_pid(study, before=budget // 4)
-                if killed is not None:
-                    os.kill(killed, signal.SIGKILL)
-            try:
-                proc.wait(timeout=0.2)
-            except subprocess.TimeoutExpired:
-                pass
-        output = proc.stdout.read()
-    finally:
-        if proc.poll() is None:
-            proc.kill()
-    assert proc.returncode == 0, output[-4000:]
-    assert killed is not None
-    (run,) = (study / "runs" / "a").iterdir()  # the same folder, resumed
-    commands = (run / "command.txt").read_text().splitlines()
-    assert len(commands) == 2 and "--resume" in commands[1] and str(run) in commands[1]
-    status = json.loads((run / "status.json").read_text())
-    assert status["state"] == "complete" and status["num_timesteps"] >= budget
-    attempts = json.loads((run / "node.json").read_text())["attempts"]
-    assert [a["returncode"] for a in attempts] == [-signal.SIGKILL, 0]
-    assert attempts[0]["pid"] == killed
-    assert not (study / "abandoned").exists()
-    report = report_of(study)
-    task = report["tasks"]["a"]["Exoped-v2"]
-    assert len(task["runs"]) == 1 and task["statistics"]["PPO"]["episodes"] == 2
-    (row,) = report["trials"]
-    assert row["commands"] == 2 and len(row["attempts"]) == 2
+def run_killing_one(path: Path, log: Path, *args: str, kill: str, before: int) -> int:
+    """``exoped-study run path *args`` (output to ``log``), SIGKILLing the train.py of the run
+    folder matching the glob ``kill`` (in the study's folder) once it has a checkpoint of fewer
+    than ``before`` steps; the pid killed."""
+    study = yaml.safe_load(path.read_text())["out"]
+    with log.open("w") as out:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "exoped_rl.cli.study", "run", str(path), *args],
+            cwd=ROOT,
+            stdout=out,
+            stderr=subprocess.STDOUT,
+        )
+        killed = None
+        try:
+            while proc.poll() is None:
+                if killed is None:
+                    for run in Path(study).glob(kill):
+                        killed = _checkpointed_pid(run, before)
+                        if killed is not None:
+                            os.kill(killed, signal.SIGKILL)
+                try:
+                    proc.wait(timeout=0.2)
+                except subprocess.TimeoutExpired:
+                    pass
+        finally:
+            if proc.poll() is None:
+                proc.kill()
+    assert proc.returncode == 0, log.read_text()[-4000:]
+    assert killed is not None, f"no checkpoint of {kill} before {before} steps was seen"
+    return killed
 
 
 def _free_port() -> int:
@@ -206,7 +158,11 @@ def _stop_cluster(temp_dir: Path, port: int) -> None:
 
 @pytest.mark.slow
 @pytest.mark.timeout(600)
-def test_a_two_node_cluster_on_this_machine_runs_trials_on_both_nodes(tmp_path):
+def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothing(tmp_path):
+    """The tiny study (2 configs x 2 seeds x 2,048 steps) on a head and a worker started on
+    this machine: trials on both nodes; one trial's train.py killed after its first checkpoint
+    is retried from it and counted once. Stopped, then run again with no address: nothing to
+    train (no Ray started), the same folders, logs and statistics."""
     ray = str(Path(sys.executable).parent / "ray")
     port = _free_port()
     temp_dir = Path("/tmp") / f"exoped-ray-{os.getpid()}-{port}"  # short: socket paths
@@ -223,18 +179,66 @@ def test_a_two_node_cluster_on_this_machine_runs_trials_on_both_nodes(tmp_path):
         *common,
     ]
     worker = [ray, "start", f"--address=127.0.0.1:{port}", *common]
+    budget = 2048  # env steps; a_s0 checkpoints every 256 and is killed before 512
+    configs = [
+        {"name": "a", "config": SMOKE, "set": [*FAST, "train.checkpoint_freq=256"]},
+        TWO_CONFIGS[1],
+    ]
+    path = write_study(tmp_path, configs, [0, 1], steps=budget)
+    study = tmp_path / "study"
+    log = tmp_path / "first.log"
     try:
         for command in (head, worker):
             started = subprocess.run(command, capture_output=True, text=True, timeout=120)
             assert started.returncode == 0, started.stdout + started.stderr
-        path = write_study(tmp_path, TWO_CONFIGS, [0, 1])
-        study_cli("run", str(path), "--address", f"127.0.0.1:{port}")
+        address = f"127.0.0.1:{port}"
+        killed = run_killing_one(path, log, "--address", address, kill="runs/a/*_s0_*", before=512)
     finally:
         _stop_cluster(temp_dir, port)
-    rows = report_of(tmp_path / "study")["trials"]
-    assert [r["state"] for r in rows] == ["complete"] * 4
-    assert len({r["node_id"] for r in rows}) == 2, rows
-    assert (
-        "| a_Exoped-v2_s0 | complete |"
-        in (tmp_path / "study" / "report" / "results.md").read_text()
+    assert "t: 4 trained, 0 finished before, 0 failed" in log.read_text()
+    folders, logs = run_folders(study), sorted((study / "logs").iterdir())
+    assert len(folders) == 4  # the killed trial resumed in its own folder, not a new one
+    killed_run = (
+        study
+        / "runs"
+        / "a"
+        / next(Path(f).name for f in folders if f.startswith("runs/a/") and "_s0_" in f)
     )
+    for folder, commands in folders.items():
+        lines = commands.splitlines()
+        if study / folder == killed_run:
+            assert len(lines) == 2 and "--resume" in lines[1] and str(killed_run) in lines[1]
+        else:
+            assert len(lines) == 1, (folder, lines)
+    status = json.loads((killed_run / "status.json").read_text())
+    assert status["state"] == "complete" and status["num_timesteps"] >= budget
+    attempts = json.loads((killed_run / "node.json").read_text())["attempts"]
+    assert [a["returncode"] for a in attempts] == [-signal.SIGKILL, 0]
+    assert attempts[0]["pid"] == killed
+    assert not (study / "abandoned").exists()
+    report = report_of(study)
+    assert set(report["tasks"]) == {"a", "b"}
+    for label in ("a", "b"):
+        task = report["tasks"][label]["Exoped-v2"]
+        assert set(task["statistics"]) == {"PPO", "gait_library"}
+        assert len(task["runs"]) == 2  # the killed trial counted once
+        assert task["statistics"]["PPO"]["episodes"] == 4  # 2 runs x 2 test episodes
+    rows = {r["name"]: r for r in report["trials"]}
+    assert [r["state"] for r in rows.values()] == ["complete"] * 4
+    assert len({r["node_id"] for r in rows.values()}) == 2, rows
+    assert rows["a_Exoped-v2_s0"]["commands"] == 2
+    assert len(rows["a_Exoped-v2_s0"]["attempts"]) == 2
+    assert "| a_Exoped-v2_s0 | complete |" in (study / "report" / "results.md").read_text()
+    texts = {p: p.read_text() for p in logs}
+
+    second = study_cli("run", str(path), "--num-cpus", "2")
+    assert "t: 0 trained, 4 finished before, 0 failed" in second.stdout
+    assert "Started a local Ray instance" not in second.stdout + second.stderr
+    assert run_folders(study) == folders  # no new folder, no further train.py line
+    assert {p: p.read_text() for p in sorted((study / "logs").iterdir())} == texts
+    again = report_of(study)
+    for label in ("a", "b"):
+        assert (
+            again["tasks"][label]["Exoped-v2"]["statistics"]
+            == report["tasks"][label]["Exoped-v2"]["statistics"]
+        )

@@ -24,7 +24,7 @@ def test_a_tiny_sweep_writes_a_best_config_that_train_py_accepts(tmp_path):
         "out": str(tmp_path / "sweep"),
         "config": str(ROOT / "configs" / "smoke.yaml"),
         "set": ["train.checkpoint_freq=512"],
-        "budget": {"total_timesteps": 1024},
+        "budget": {"total_timesteps": 512},
         "validation": {"seed": 1_000_000, "episodes": 1},
         "space": {
             "hyperparams.learning_rate": {"loguniform": [1.0e-5, 1.0e-3]},
@@ -32,7 +32,7 @@ def test_a_tiny_sweep_writes_a_best_config_that_train_py_accepts(tmp_path):
         },
         "trials": 4,
         "search": {"seed": 0},
-        "scheduler": {"grace_period": 256, "reduction_factor": 2},
+        "scheduler": {"grace_period": 128, "reduction_factor": 2},
         "resources": {"cpus": 1},
     }
     path = tmp_path / "sweep.yaml"

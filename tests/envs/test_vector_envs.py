@@ -203,6 +203,7 @@ def sb3_failing_worker() -> Sb3Run:
     return Sb3Run(done.stdout, done.stderr)
 
 
+@pytest.mark.xdist_group("sb3_failing_worker")  # one run of the fixture
 @pytest.mark.timeout(120)
 def test_subproc_vec_env_worker_error_is_not_a_hang_and_shows_the_envs_traceback(
     sb3_failing_worker,
@@ -211,6 +212,7 @@ def test_subproc_vec_env_worker_error_is_not_a_hang_and_shows_the_envs_traceback
     assert "RuntimeError: injected failure at step 3" in sb3_failing_worker.stderr
 
 
+@pytest.mark.xdist_group("sb3_failing_worker")  # one run of the fixture
 @pytest.mark.timeout(120)
 @pytest.mark.xfail(
     strict=True,
@@ -222,6 +224,7 @@ def test_subproc_vec_env_raises_the_envs_error_in_the_parent(sb3_failing_worker)
     assert expected in sb3_failing_worker.stdout, sb3_failing_worker.stdout
 
 
+@pytest.mark.xdist_group("sb3_failing_worker")  # one run of the fixture
 @pytest.mark.timeout(120)
 @pytest.mark.xfail(
     strict=True,

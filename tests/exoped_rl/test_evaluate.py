@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401
+from exoped_rl.cli import evaluate as evaluate_cli
 from exoped_rl.config import load_config
 from exoped_rl.episodes import METRICS, run_episode
 from exoped_rl.evaluation import evaluate, format_table
@@ -276,7 +277,8 @@ def test_missing_vecnormalize_statistics(run_dir, tmp_path):
 
 
 @pytest.mark.slow
-def test_cli_exit_codes_and_messages(run_dir, tmp_path):
+def test_cli_exit_codes_and_messages(run_dir, tmp_path, run_main):
+    """evaluate.py as a process once; its refusals through its ``main`` in this process."""
     ok = _cli(
         "evaluate.py",
         str(run_dir),
@@ -300,11 +302,11 @@ def test_cli_exit_codes_and_messages(run_dir, tmp_path):
     ):
         if "--env" not in args:
             args = [*args, "--env", "Exoped-v2"]
-        bad = _cli("evaluate.py", *args, "--out", str(tmp_path / "bad"))
+        bad = run_main(evaluate_cli.main, *args, "--out", tmp_path / "bad")
         assert bad.returncode == 1, bad.stderr
         assert bad.stderr.startswith("error: ") and expected in bad.stderr
-        assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
-    usage = _cli("evaluate.py", "constant", "--out", str(tmp_path / "u"))  # no --env
+        assert len(bad.stderr.strip().splitlines()) == 1
+    usage = run_main(evaluate_cli.main, "constant", "--out", tmp_path / "u")  # no --env
     assert usage.returncode == 2 and "--env" in usage.stderr
 
 

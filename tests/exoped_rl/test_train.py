@@ -17,6 +17,8 @@ import yaml
 from stable_baselines3.common.callbacks import BaseCallback
 
 import train as train_cli
+from exoped_rl.cli import evaluate as evaluate_cli
+from exoped_rl.cli import job as job_cli
 from exoped_rl.config import load_config
 from exoped_rl.config.validation import ConfigError
 from exoped_rl.run_folder import list_checkpoints
@@ -62,9 +64,11 @@ def _status(run: Path) -> dict:
 
 @pytest.mark.slow
 @pytest.mark.parametrize("algo", sorted(ALGORITHMS))
-def test_train_resume_evaluate_through_the_command_lines(algo, tmp_path):
+def test_train_resume_evaluate_through_the_command_lines(algo, tmp_path, run_main):
+    """train.py, train.py --resume and evaluate.py through their ``main`` in this process
+    (the scripts as processes: the SIGTERM and main-job tests here, the wheel's test)."""
     out = tmp_path / "runs"
-    done = _cli("train.py", "--config", str(SMOKE), *_sets(ALGORITHMS[algo]), "--out", str(out))
+    done = run_main(train_cli.main, "--config", SMOKE, *_sets(ALGORITHMS[algo]), "--out", out)
     assert done.returncode == 0, done.stderr
     run = Path(done.stdout.strip().splitlines()[-1])
     assert run.parent == out and RUN_NAME.fullmatch(run.name) and algo in run.name
@@ -86,7 +90,7 @@ def test_train_resume_evaluate_through_the_command_lines(algo, tmp_path):
         assert (run / "checkpoints" / f"step_{256:012d}" / "replay_buffer.pkl").is_file()
     assert _status(run)["state"] == "complete"
 
-    resumed = _cli("train.py", "--resume", str(run), "--set", "total_timesteps=384")
+    resumed = run_main(train_cli.main, "--resume", run, "--set", "total_timesteps=384")
     assert resumed.returncode == 0, resumed.stderr
     assert "resuming" in resumed.stdout and "from step 256" in resumed.stdout
     assert _status(run) | {"updated": None} == {
@@ -101,9 +105,9 @@ def test_train_resume_evaluate_through_the_command_lines(algo, tmp_path):
     assert list_checkpoints(run / "checkpoints")[-1][0] == 384
 
     report = tmp_path / "eval"
-    evaluated = _cli(
-        "evaluate.py",
-        str(run),
+    evaluated = run_main(
+        evaluate_cli.main,
+        run,
         "constant",
         "--env",
         "Exoped-v2",
@@ -113,7 +117,7 @@ def test_train_resume_evaluate_through_the_command_lines(algo, tmp_path):
         "20",
         "--no-plots",
         "--out",
-        str(report),
+        report,
     )
     assert evaluated.returncode == 0, evaluated.stderr
     results = json.loads((report / "results.json").read_text())
@@ -273,7 +277,7 @@ def test_resume_refuses_non_runs_and_frozen_changes(tmp_path, capsys):
 
 
 @pytest.mark.slow
-def test_main_job_trains_then_reports(tmp_path):
+def test_main_job_trains_then_reports(tmp_path, run_main):
     job = tmp_path / "job.yaml"
     job.write_text(
         yaml.safe_dump(
@@ -291,7 +295,7 @@ def test_main_job_trains_then_reports(tmp_path):
     labels = [p["label"] for p in json.loads((report / "results.json").read_text())["policies"]]
     assert labels[1] == "experiment1" and labels[0].startswith("Exoped-v2_ppo_s0_")
     assert (tmp_path / "main" / "runs").is_dir()
-    bad = _cli("scripts/main_job.py", "--config", str(job), "--set", "seed=-3")
+    bad = run_main(job_cli.main, "--config", job, "--set", "seed=-3")
     assert bad.returncode == 1 and "seed must be in" in bad.stderr
 
 

@@ -18,6 +18,7 @@ import pytest
 import exoped_env  # noqa: F401
 from exoped_env.envs.exoped import PILOT_HEIGHT_RANGE
 from exoped_env.tasks.command import SpeedCommand
+from exoped_rl.cli import evaluate as evaluate_cli
 from exoped_rl.walk_tests import (
     CLINICAL_REFERENCES,
     passing_time,
@@ -288,7 +289,10 @@ def test_the_command_line_runs_both_protocols(tmp_path):
     assert "0.26-0.31 m/s" in (tmp_path / "ten" / "10mwt.md").read_text()
 
 
-def test_the_command_line_refuses_bad_protocol_arguments(tmp_path):
+def test_the_command_line_refuses_bad_protocol_arguments(tmp_path, run_main):
+    def _cli(*args):
+        return run_main(evaluate_cli.main, *args)
+
     unknown = _cli("constant", "--env", "Exoped-v2", "--protocol", "5mwt", "--out", str(tmp_path))
     assert unknown.returncode == 2 and "--protocol: invalid choice" in unknown.stderr
     tall = _cli(

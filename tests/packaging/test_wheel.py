@@ -30,7 +30,8 @@ from pathlib import Path
 import pytest
 from packaging.requirements import Requirement
 
-pytestmark = pytest.mark.slow
+# one worker builds the wheel and the venv once for all of this module (--dist loadgroup)
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("wheel")]
 
 ROOT = Path(__file__).resolve().parents[2]
 CONSTRAINTS = ROOT / "constraints.txt"
@@ -110,9 +111,12 @@ class _Box:
         return done.stdout
 
     def pip(self, what: str, *args: str, timeout: float = 900) -> str:
-        """pip (this interpreter's) acting on the venv, at the tested versions."""
+        """pip (this interpreter's) acting on the venv, at the tested versions. ``--no-compile``:
+        byte-compiling every module of torch and the plotting stack takes pip longer than the
+        install itself; Python compiles the modules the tests import as it imports them."""
         __tracebackhide__ = True
         cmd = [sys.executable, "-m", "pip", "--python", self.python, "install", "--quiet"]
+        cmd.append("--no-compile")
         return self.run(what, [*cmd, *args, "-c", CONSTRAINTS], timeout=timeout)
 
     def python_code(self, what: str, code: str, *args: str, timeout: float = 300) -> str:

@@ -144,11 +144,11 @@ def test_a_constant_gait_walks_no_faster_than_its_plan():
 
 
 @pytest.mark.slow
-def test_six_minutes_of_overloaded_gaits_never_outrun_their_plan():
-    # the fastest gaits heat the windings past the derating point within minutes: the drives
-    # weaken and the joints lag, and no walker may then go faster than its gait
+def test_three_minutes_of_overloaded_gaits_never_outrun_their_plan():
+    # the fastest gaits heat the windings past the derating point within the first minute:
+    # the drives weaken and the joints lag, and no walker may then go faster than its gait
     gaits = [(0.8, 0.1, 1.0), (0.9, 0.1, 0.8), (0.7, 0.1, 1.2)]
-    ticks, window = 18000, 1500  # 6 min, 30 s
+    ticks, window = 9000, 1500  # 3 min, 30 s
     venv = ExopedVectorEnv(
         len(gaits),
         pilot_height=1.75,

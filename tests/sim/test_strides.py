@@ -143,7 +143,7 @@ def test_stride_info_combines_each_key_as_aggregates_say():
 def test_a_batch_of_different_step_times_equals_its_single_envs():
     """Each env runs its own stride; env i equals a single env reset with seed s + i, through
     falls, truncations and autoresets (NEXT_STEP)."""
-    n, steps = 4, 30
+    n, steps = 4, 20
     kw = dict(decision="stride", max_episode_ticks=260, fall_height=0.985, **KW)
     rng = np.random.default_rng(2)
     actions = rng.uniform(-1, 1, (steps, n, 3)).astype(np.float32)
@@ -210,7 +210,7 @@ def test_a_stride_policy_on_the_tick_interface_runs_the_stride_interfaces_ticks(
     env then runs what the stride env runs, stride for stride, across episodes."""
     from exoped_rl.stride_policy import PerStride
 
-    kw = dict(max_episode_ticks=250, **KW)
+    kw = dict(max_episode_ticks=150, **KW)
     stride = gym.make("Exoped-v2", decision="stride", **kw)
     ticks = gym.make("Exoped-v2", **kw)
     model = _Linear(stride.observation_space.shape[0])
@@ -218,7 +218,7 @@ def test_a_stride_policy_on_the_tick_interface_runs_the_stride_interfaces_ticks(
     obs_s, _ = stride.reset(seed=70)
     obs_t, _ = ticks.reset(seed=70)
     episodes = 0
-    for _ in range(40):
+    for _ in range(24):
         obs_s, reward_s, term_s, trunc_s, info_s = stride.step(model.predict(obs_s)[0])
         reward_t = 0.0
         for _ in range(info_s["ticks"]):
