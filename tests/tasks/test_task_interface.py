@@ -63,8 +63,13 @@ class UprightEnv(ExopedEnv):
 
     tasks: ClassVar = (LevelWalking, Upright, SpeedTracking)
 
-    def __init__(self, *, upright_weight: float = UprightSettings.upright_weight,
-                 upright_ticks: int = UprightSettings.upright_ticks, **kwargs):
+    def __init__(
+        self,
+        *,
+        upright_weight: float = UprightSettings.upright_weight,
+        upright_ticks: int = UprightSettings.upright_ticks,
+        **kwargs,
+    ):
         kwargs = {**keyword_defaults(ExopedEnv), **kwargs}
         kwargs.update(upright_weight=upright_weight, upright_ticks=upright_ticks)
         self._set_up(kwargs)

@@ -18,8 +18,13 @@ def _course(n: int = 2, **kwargs) -> tuple[object, ObstacleCourse]:
 
 @pytest.mark.parametrize(
     ("name", "value"),
-    [("n_obstacles", 0), ("obstacle_height_range", (0.0, 0.3)), ("n_obstacles_observed", 7),
-     ("obstacle_depth", 1.0), ("trip_penalty", -1.0)],
+    [
+        ("n_obstacles", 0),
+        ("obstacle_height_range", (0.0, 0.3)),
+        ("n_obstacles_observed", 7),
+        ("obstacle_depth", 1.0),
+        ("trip_penalty", -1.0),
+    ],
 )
 def test_bad_settings_name_the_argument(name, value):
     with pytest.raises(ValueError, match=name):
