@@ -10,6 +10,24 @@ from blas_kernels import unsupported_kernel
 FIXED_TASK = {"pilot_height": 1.75, "speed_command_range": None, "reset_noise_scale": 0.0}
 
 
+#: The modules that take minutes each (Ray clusters, a wheel in a fresh venv), longest first.
+LONGEST = (
+    "tests/cluster/test_cluster_study.py",
+    "tests/packaging/test_wheel.py",
+    "tests/cluster/test_cluster_sweep.py",
+)
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """On several workers (pytest-xdist), hand out the longest modules first, so that the
+    short tests fill the other workers meanwhile instead of the long ones ending the run on
+    one worker; otherwise the collection order (testpaths: fastest first)."""
+    if not hasattr(config, "workerinput"):  # not an xdist worker (they collect the tests)
+        return
+    rank = {path: i for i, path in enumerate(LONGEST)}
+    items.sort(key=lambda item: rank.get(item.nodeid.split("::")[0], len(rank)))
+
+
 def pytest_configure(config: pytest.Config) -> None:
     """Stop at once, with a message, under an OpenBLAS kernel this CPU cannot run."""
     reason = unsupported_kernel()

@@ -4,6 +4,7 @@ nothing. (A local instance started for a study: the sweep's test.)"""
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import os
 import signal
@@ -17,12 +18,15 @@ import yaml
 
 from exoped_rl.run_folder import list_checkpoints
 
-pytest.importorskip("ray.tune")
-pytest.importorskip("optuna")
+# the test drives exoped-study in subprocesses: it needs the cluster extra, not its import here
+if importlib.util.find_spec("ray") is None or importlib.util.find_spec("optuna") is None:
+    pytest.skip("the cluster extra (ray[tune], optuna) is not installed", allow_module_level=True)
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = str(ROOT / "configs" / "smoke.yaml")
-FAST = ["train.eval_freq=1024", "train.checkpoint_freq=1024"]
+#: two validations and checkpoints per run; the batched vec env (the default, cheaper than the
+#: smoke config's dummy one)
+FAST = ["train.eval_freq=1024", "train.checkpoint_freq=1024", "env.vec_env=batched"]
 
 
 def write_study(tmp_path: Path, configs: list, seeds: list[int], steps: int = 2048) -> Path:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
@@ -10,8 +11,9 @@ from pathlib import Path
 import pytest
 import yaml
 
-pytest.importorskip("ray.tune")
-pytest.importorskip("optuna")
+# the test drives exoped-study in subprocesses: it needs the cluster extra, not its import here
+if importlib.util.find_spec("ray") is None or importlib.util.find_spec("optuna") is None:
+    pytest.skip("the cluster extra (ray[tune], optuna) is not installed", allow_module_level=True)
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -23,7 +25,7 @@ def test_a_tiny_sweep_writes_a_best_config_that_train_py_accepts(tmp_path):
         "name": "s",
         "out": str(tmp_path / "sweep"),
         "config": str(ROOT / "configs" / "smoke.yaml"),
-        "set": ["train.checkpoint_freq=512"],
+        "set": ["train.checkpoint_freq=512", "env.vec_env=batched"],
         "budget": {"total_timesteps": 512},
         "validation": {"seed": 1_000_000, "episodes": 1},
         "space": {
