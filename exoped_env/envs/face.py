@@ -272,6 +272,4 @@ def make_core(
     if unknown:
         raise TypeError(f"{env_cls.__name__} got unexpected keyword arguments {unknown}")
     k = {name: v for name, v in {**defaults, **kwargs}.items() if name not in FACE_KEYS}
-    return ExopedBatch(
-        n_envs=n_envs, nthread=nthread, **tick_arguments(k, env_cls.tasks)
-    )
+    return ExopedBatch(n_envs=n_envs, nthread=nthread, **tick_arguments(k, env_cls.tasks))
