@@ -5,6 +5,7 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 export MUJOCO_GL="${MUJOCO_GL:-egl}"
-# on both cores (pytest-xdist; loadgroup keeps a module's shared fixture on one worker);
-# EXOPED_TEST_WORKERS=0 runs in this one process
-exec .venv/bin/python -m pytest -n "${EXOPED_TEST_WORKERS:-2}" --dist loadgroup "$@"
+# three pytest-xdist workers on two cores: the Ray, pip and subprocess tests spend much of
+# their time waiting on other processes, which a third worker fills (loadgroup keeps a
+# module's shared fixture on one worker); EXOPED_TEST_WORKERS=0 runs in this one process
+exec .venv/bin/python -m pytest -n "${EXOPED_TEST_WORKERS:-3}" --dist loadgroup "$@"

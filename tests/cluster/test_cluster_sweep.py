@@ -47,6 +47,7 @@ def test_a_tiny_sweep_writes_a_best_config_that_train_py_accepts(tmp_path):
         cwd=ROOT,
     )
     assert tuned.returncode == 0, tuned.stdout[-3000:] + tuned.stderr[-3000:]
+    assert "Started a local Ray instance" in tuned.stdout + tuned.stderr  # no address given
     out = tmp_path / "sweep"
     best = json.loads((out / "best.json").read_text())
     assert best["trials"] == 4 and best["errors"] == 0

@@ -269,7 +269,9 @@ def _cli(*args: str) -> subprocess.CompletedProcess:
     )
 
 
-def test_the_command_line_runs_both_protocols(tmp_path):
+def test_the_command_line_runs_both_protocols(tmp_path, run_main):
+    """evaluate.py's walk-test protocols as a process (6MWT, with plots), then through its
+    ``main`` in this process (10MWT)."""
     common = ["constant", "--env", "Exoped-v2", "--heights", "1.55", "1.95", "--out"]
     six = _cli(*common, str(tmp_path / "six"), "--protocol", "6mwt", "--duration", "2")
     assert six.returncode == 0, six.stderr
@@ -280,7 +282,8 @@ def test_the_command_line_runs_both_protocols(tmp_path):
     report = (tmp_path / "six" / "6mwt.md").read_text()
     assert "PMC7805715" in report and "98-109 m" in report and ">= 110 m" in report
     assert (tmp_path / "six" / "plots" / "6mwt_per_minute.png").is_file()
-    ten = _cli(
+    ten = run_main(
+        evaluate_cli.main,
         *common, str(tmp_path / "ten"), "--protocol", "10mwt", "--marks", "0.2", "0.4",
         "--time-cap", "5", "--no-plots",
     )  # fmt: skip
