@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import signal
+import subprocess
+
 import pytest
 from blas_kernels import unsupported_kernel
 
@@ -40,8 +43,6 @@ def run_main(capsys):
     """A function running a command line's ``main(args)`` in this process (no interpreter
     and torch start per call): a CompletedProcess with its exit code (argparse's usage
     SystemExit included) and output. The SIGTERM handler train.py installs is put back."""
-    import signal
-    import subprocess
 
     def run(main, *args) -> subprocess.CompletedProcess:
         args = [str(a) for a in args]

@@ -23,6 +23,7 @@ if importlib.util.find_spec("ray") is None or importlib.util.find_spec("optuna")
     pytest.skip("the cluster extra (ray[tune], optuna) is not installed", allow_module_level=True)
 
 ROOT = Path(__file__).resolve().parents[2]
+STUDY = [sys.executable, "-m", "exoped_rl.cli.study"]  # exoped-study from this checkout
 SMOKE = str(ROOT / "configs" / "smoke.yaml")
 #: two validations and checkpoints per run; the batched vec env (the default, cheaper than the
 #: smoke config's dummy one)
@@ -56,7 +57,7 @@ TWO_CONFIGS = [
 
 def study_cli(*args: str, timeout: float = 300) -> subprocess.CompletedProcess:
     out = subprocess.run(
-        [sys.executable, "-m", "exoped_rl.cli.study", *args],
+        [*STUDY, *args],
         capture_output=True,
         text=True,
         timeout=timeout,
@@ -91,26 +92,24 @@ def _checkpointed_pid(run: Path, before: int) -> int | None:
     return None
 
 
-def run_killing_one(path: Path, log: Path, *args: str, kill: str, before: int) -> int:
+def run_killing_one(path: Path, log: Path, *args: str, kill: str, before: int) -> tuple[int, Path]:
     """``exoped-study run path *args`` (output to ``log``), SIGKILLing the train.py of the run
     folder matching the glob ``kill`` (in the study's folder) once it has a checkpoint of fewer
-    than ``before`` steps; the pid killed."""
-    study = yaml.safe_load(path.read_text())["out"]
+    than ``before`` steps; the pid killed and its run folder."""
+    study = Path(yaml.safe_load(path.read_text())["out"])
     with log.open("w") as out:
         proc = subprocess.Popen(
-            [sys.executable, "-m", "exoped_rl.cli.study", "run", str(path), *args],
-            cwd=ROOT,
-            stdout=out,
-            stderr=subprocess.STDOUT,
+            [*STUDY, "run", str(path), *args], cwd=ROOT, stdout=out, stderr=subprocess.STDOUT
         )
         killed = None
         try:
             while proc.poll() is None:
-                if killed is None:
-                    for run in Path(study).glob(kill):
-                        killed = _checkpointed_pid(run, before)
-                        if killed is not None:
-                            os.kill(killed, signal.SIGKILL)
+                for run in study.glob(kill) if killed is None else ():
+                    pid = _checkpointed_pid(run, before)
+                    if pid is not None:
+                        os.kill(pid, signal.SIGKILL)
+                        killed = pid, run
+                        break
                 try:
                     proc.wait(timeout=0.2)
                 except subprocess.TimeoutExpired:
@@ -196,18 +195,14 @@ def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothi
             started = subprocess.run(command, capture_output=True, text=True, timeout=120)
             assert started.returncode == 0, started.stdout + started.stderr
         address = f"127.0.0.1:{port}"
-        killed = run_killing_one(path, log, "--address", address, kill="runs/a/*_s0_*", before=512)
+        killed, killed_run = run_killing_one(
+            path, log, "--address", address, kill="runs/a/*_s0_*", before=512
+        )
     finally:
         _stop_cluster(temp_dir, port)
     assert "t: 4 trained, 0 finished before, 0 failed" in log.read_text()
     folders, logs = run_folders(study), sorted((study / "logs").iterdir())
     assert len(folders) == 4  # the killed trial resumed in its own folder, not a new one
-    killed_run = (
-        study
-        / "runs"
-        / "a"
-        / next(Path(f).name for f in folders if f.startswith("runs/a/") and "_s0_" in f)
-    )
     for folder, commands in folders.items():
         lines = commands.splitlines()
         if study / folder == killed_run:
@@ -232,7 +227,8 @@ def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothi
     assert len({r["node_id"] for r in rows.values()}) == 2, rows
     assert rows["a_Exoped-v2_s0"]["commands"] == 2
     assert len(rows["a_Exoped-v2_s0"]["attempts"]) == 2
-    assert "| a_Exoped-v2_s0 | complete |" in (study / "report" / "results.md").read_text()
+    results_md = (study / "report" / "results.md").read_text()
+    assert "## Trials" in results_md and "| a_Exoped-v2_s0 | complete |" in results_md
     texts = {p: p.read_text() for p in logs}
 
     second = study_cli("run", str(path), "--num-cpus", "2")

@@ -305,7 +305,7 @@ def test_cli_exit_codes_and_messages(run_dir, tmp_path, run_main):
         bad = run_main(evaluate_cli.main, *args, "--out", tmp_path / "bad")
         assert bad.returncode == 1, bad.stderr
         assert bad.stderr.startswith("error: ") and expected in bad.stderr
-        assert len(bad.stderr.strip().splitlines()) == 1
+        assert "Traceback" not in bad.stderr and len(bad.stderr.strip().splitlines()) == 1
     usage = run_main(evaluate_cli.main, "constant", "--out", tmp_path / "u")  # no --env
     assert usage.returncode == 2 and "--env" in usage.stderr
 

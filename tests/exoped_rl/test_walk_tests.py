@@ -293,13 +293,13 @@ def test_the_command_line_runs_both_protocols(tmp_path, run_main):
 
 
 def test_the_command_line_refuses_bad_protocol_arguments(tmp_path, run_main):
-    def _cli(*args):
-        return run_main(evaluate_cli.main, *args)
-
-    unknown = _cli("constant", "--env", "Exoped-v2", "--protocol", "5mwt", "--out", str(tmp_path))
+    unknown = run_main(
+        evaluate_cli.main, "constant", "--env", "Exoped-v2", "--protocol", "5mwt",
+        "--out", tmp_path,
+    )  # fmt: skip
     assert unknown.returncode == 2 and "--protocol: invalid choice" in unknown.stderr
-    tall = _cli(
-        "constant", "--env", "Exoped-v2", "--protocol", "6mwt", "--heights", "2.0",
-        "--out", str(tmp_path),
+    tall = run_main(
+        evaluate_cli.main, "constant", "--env", "Exoped-v2", "--protocol", "6mwt",
+        "--heights", "2.0", "--out", tmp_path,
     )  # fmt: skip
     assert tall.returncode == 1 and "heights must be in [1.55, 1.95] m" in tall.stderr
