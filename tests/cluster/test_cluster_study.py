@@ -160,7 +160,9 @@ def _stop_cluster(temp_dir: Path, port: int) -> None:
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(600)
+# a hang guard: beside two other busy test workers on 2 cores, Ray took 2.5 min to start the
+# first trials and a 2,048-step trial 4.7 min, past 600 s in all
+@pytest.mark.timeout(1200)
 def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothing(tmp_path):
     """The tiny study (2 configs x 2 seeds x 2,048 steps) on a head and a worker started on
     this machine: trials on both nodes; one trial's train.py killed after its first checkpoint
