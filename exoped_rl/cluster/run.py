@@ -29,10 +29,10 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from exoped_rl.cluster.config import GridPoint, StudyConfig, grid
+from exoped_rl.cluster.connection import fit, prepare
 from exoped_rl.cluster.trial import (
     NODE_FILE,
     find_run,
-    fit,
     is_finished,
     run_state,
     run_trial,
@@ -101,12 +101,14 @@ def run_study(
     ``address``, or a local instance of ``num_cpus`` CPUs); finished runs are not touched."""
     from exoped_rl.config.sources import dump_yaml
 
-    out = Path(study.out)
-    out.mkdir(parents=True, exist_ok=True)
-    (out / "study.yaml").write_text(dump_yaml(study.model_dump()))
     planned = plan(study)
     skipped = [p.point.name for p in planned if p.finished]
     todo = [p.point for p in planned if not p.finished]
+    if todo:  # Ray is needed: a missing token fails here, before anything is written
+        prepare(address)
+    out = Path(study.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "study.yaml").write_text(dump_yaml(study.model_dump()))
     for name in skipped:
         print(f"{name}: finished, skipped")
     if not todo:
@@ -215,11 +217,63 @@ def _baseline_key(env_id: str, run_dir: Path) -> str:
     return json.dumps([env_id, kwargs], sort_keys=True, default=str)
 
 
-def report_study(study: StudyConfig, out: Path | None = None) -> dict[str, Any]:
+#: The files of a run folder that its test episodes depend on (the selected model and its
+#: normalisation, else the final ones; the config).
+_EVALUATED_FILES = (
+    "config.yaml",
+    "best_model.zip",
+    "best_model_vecnormalize.pkl",
+    "final_model.zip",
+    "final_model_vecnormalize.pkl",
+)
+
+
+def _file_digest(path: Path) -> str | None:
+    import hashlib
+
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path.is_file() else None
+
+
+def episodes_key(
+    env_id: str,
+    run_dirs: Sequence[Path],
+    baselines: Sequence[str],
+    seeds: Sequence[int],
+    max_episode_steps: int | None,
+) -> dict[str, Any]:
+    """What a task's test episodes are made of: the env id, the digests of each run's
+    evaluated files, the baselines, the test seeds and time limit. A report whose key is
+    unchanged reuses the episodes it evaluated before."""
+    return {
+        "env_id": env_id,
+        "runs": [
+            {"run": d.name, **{f: _file_digest(d / f) for f in _EVALUATED_FILES}} for d in run_dirs
+        ],
+        "baselines": list(baselines),
+        "seeds": [int(seeds[0]), int(seeds[-1]), len(seeds)] if len(seeds) else [],
+        "max_episode_steps": max_episode_steps,
+    }
+
+
+def _episodes_from_json(data: Mapping[str, Any]) -> dict[str, list[list[Any]]]:
+    from exoped_rl.episodes import EpisodeResult
+
+    return {
+        name: [[EpisodeResult(**r) for r in run] for run in runs] for name, runs in data.items()
+    }
+
+
+def report_study(
+    study: StudyConfig, out: Path | None = None, fresh: bool = False
+) -> dict[str, Any]:
     """The study's report (``exoped_rl.study``'s statistics, tables and curves) for each
     training config and env id over its finished runs, the baselines on the same test
     episodes, and the trials with their nodes; written into ``out`` (default
-    ``<study>/report``): ``results.md``, ``study.json``, ``curves_<label>_<env id>.png``."""
+    ``<study>/report``): ``results.md``, ``study.json``, ``curves_<label>_<env id>.png``.
+
+    A task whose runs, baselines and test episodes are those of the ``study.json`` already in
+    ``out`` (``episodes_key``) takes its episodes from there instead of walking them again;
+    ``fresh`` walks every task's episodes anew."""
     from exoped_rl.study import (  # torch, SB3, rliable: imported when reporting
         BASELINES,
         evaluate_task,
@@ -233,6 +287,7 @@ def report_study(study: StudyConfig, out: Path | None = None) -> dict[str, Any]:
 
     out = Path(study.out) / "report" if out is None else Path(out)
     out.mkdir(parents=True, exist_ok=True)
+    before = {} if fresh else (_read_json(out / "study.json") or {}).get("tasks", {})
     planned = plan(study)
     t = study.test
     seeds = list(range(t.seed, t.last + 1))
@@ -257,18 +312,24 @@ def report_study(study: StudyConfig, out: Path | None = None) -> dict[str, Any]:
             run_dirs = [p.run_dir for p in mine if p.finished and p.run_dir is not None]
             if not run_dirs:
                 continue
-            print(f"{label}, {env_id}: {len(run_dirs)} runs")
             learner = learner_label(run_dirs)
             key = _baseline_key(env_id, run_dirs[0])
             baselines = study.baselines if study.baselines is not None else BASELINES[env_id]
-            episodes = evaluate_task(
-                env_id,
-                run_dirs,
-                () if key in shared else baselines,
-                seeds,
-                learner,
-                max_episode_steps=t.max_episode_steps,
-            )
+            made_of = episodes_key(env_id, run_dirs, baselines, seeds, t.max_episode_steps)
+            earlier = before.get(label, {}).get(env_id, {})
+            if earlier.get("episodes_key") == made_of and earlier.get("learner") == learner:
+                print(f"{label}, {env_id}: {len(run_dirs)} runs, episodes of the last report")
+                episodes = _episodes_from_json(earlier["episodes"])
+            else:
+                print(f"{label}, {env_id}: {len(run_dirs)} runs")
+                episodes = evaluate_task(
+                    env_id,
+                    run_dirs,
+                    () if key in shared else baselines,
+                    seeds,
+                    learner,
+                    max_episode_steps=t.max_episode_steps,
+                )
             episodes.update(
                 shared.setdefault(key, {k: v for k, v in episodes.items() if k != learner})
             )
@@ -277,6 +338,7 @@ def report_study(study: StudyConfig, out: Path | None = None) -> dict[str, Any]:
             report["tasks"].setdefault(label, {})[env_id] = {
                 "runs": [str(d.relative_to(study.out)) for d in run_dirs],
                 "learner": learner,
+                "episodes_key": made_of,
                 "statistics": stats,
                 "curves": {d.name: read_curve(d).tolist() for d in run_dirs},
                 "episodes": {

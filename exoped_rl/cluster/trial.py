@@ -35,7 +35,6 @@ __all__ = [
     "TRAIN_COMMAND",
     "RunState",
     "TrialFailed",
-    "connect",
     "find_run",
     "run_state",
     "run_trial",
@@ -63,60 +62,6 @@ class RunState(NamedTuple):
 
 
 # ---------------------------------------------------------------------------------- Ray
-def connect(address: str | None, num_cpus: int | None = None) -> bool:
-    """Join the Ray cluster at ``address`` (``auto``, ``ray://host:port``, ``host:port``), or
-    start a local instance with ``num_cpus`` (default: this machine's cores) when it is None.
-    Returns whether this call started Ray (then the caller shuts it down)."""
-    os.environ.setdefault("RAY_USAGE_STATS_ENABLED", "0")  # Ray reports nothing outside
-    import ray
-
-    if ray.is_initialized():
-        return False
-    if address is None:
-        cpus = num_cpus if num_cpus is not None else len(os.sched_getaffinity(0))
-        ray.init(num_cpus=cpus, include_dashboard=False, log_to_driver=False)
-    else:
-        if num_cpus is not None:
-            raise ValueError("num_cpus applies to a local Ray instance, not to --address")
-        ray.init(address=address, log_to_driver=False)
-    return True
-
-
-def fit(
-    trainable: Any,
-    *,
-    name: str,
-    out: Path,
-    retries: int,
-    address: str | None,
-    num_cpus: int | None,
-    **tuner: Any,
-) -> Any:
-    """Run a Tune experiment of ``trainable`` on the cluster at ``address`` (or a local Ray
-    instance of ``num_cpus`` CPUs, shut down at the end): Tune's state in ``out/tune``, each
-    failed trial retried ``retries`` times; ``tuner`` are ``tune.Tuner``'s other arguments.
-    Returns Tune's ``ResultGrid``."""
-    from ray import tune
-
-    started = connect(address, num_cpus)
-    try:
-        return tune.Tuner(
-            trainable,
-            run_config=tune.RunConfig(
-                name=f"{name}_{dt.datetime.now():%Y%m%d-%H%M%S}",
-                storage_path=str(out / "tune"),
-                failure_config=tune.FailureConfig(max_failures=retries),
-                verbose=1,
-            ),
-            **tuner,
-        ).fit()
-    finally:
-        if started:
-            import ray
-
-            ray.shutdown()
-
-
 def node_record() -> dict[str, Any]:
     """Where this process runs: Ray's node id and address, the host name."""
     import ray

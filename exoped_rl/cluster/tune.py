@@ -27,7 +27,8 @@ from pathlib import Path
 from typing import Any, NamedTuple
 
 from exoped_rl.cluster.config import Param, SweepConfig, sweep_overrides
-from exoped_rl.cluster.trial import find_run, fit, run_trial
+from exoped_rl.cluster.connection import fit, prepare
+from exoped_rl.cluster.trial import find_run, run_trial
 
 __all__ = ["METRIC", "SweepOutcome", "best_config", "run_sweep", "search_space", "sweep_trial"]
 
@@ -124,6 +125,7 @@ def run_sweep(
     sweep: SweepConfig, address: str | None = None, num_cpus: int | None = None
 ) -> SweepOutcome:
     """Run the sweep's trials and write the best config (``best.yaml``, ``best.json``)."""
+    prepare(address)  # before Ray is imported; a missing token fails before anything is written
     from ray import tune
     from ray.tune.schedulers import ASHAScheduler
     from ray.tune.search.optuna import OptunaSearch
