@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import pytest
 
 import exoped_rl.study
@@ -35,3 +37,48 @@ def test_a_bad_command_line_exits_2(argv):
     with pytest.raises(SystemExit) as stop:
         main(argv)
     assert stop.value.code == 2
+
+
+def test_node_help_names_ray_start(capsys):
+    with pytest.raises(SystemExit) as stop:
+        main(["node", "--help"])
+    assert stop.value.code == 0
+    assert "ray start" in capsys.readouterr().out
+
+
+def test_a_report_walks_again_only_what_changed(tmp_path):
+    """The key of a task's test episodes: the same for the same files, seeds and baselines;
+    another when a run's selected model, the test seeds or the baselines change."""
+    from exoped_rl.cluster.run import episodes_key
+
+    runs = []
+    for name in ("r0", "r1"):
+        run = tmp_path / name
+        run.mkdir()
+        (run / "config.yaml").write_text(f"seed: {name}\n")
+        (run / "best_model.zip").write_bytes(b"model " + name.encode())
+        runs.append(run)
+    key = episodes_key("Exoped-v2", runs, ["gait_library"], range(2_000_000, 2_000_002), 100)
+    assert key == episodes_key(
+        "Exoped-v2", runs, ["gait_library"], range(2_000_000, 2_000_002), 100
+    )
+    assert key != episodes_key(
+        "Exoped-v2", runs, ["gait_library"], range(2_000_000, 2_000_003), 100
+    )
+    assert key != episodes_key("Exoped-v2", runs, ["scaling"], range(2_000_000, 2_000_002), 100)
+    assert key != episodes_key(
+        "Exoped-v2", runs, ["gait_library"], range(2_000_000, 2_000_002), None
+    )
+    (runs[1] / "best_model.zip").write_bytes(b"a better model")
+    assert key != episodes_key(
+        "Exoped-v2", runs, ["gait_library"], range(2_000_000, 2_000_002), 100
+    )
+
+
+def test_a_local_instance_is_set_up_for_loopback(monkeypatch):
+    from exoped_rl.cluster.connection import LOCAL_ONLY, prepare
+
+    monkeypatch.delenv(LOCAL_ONLY, raising=False)
+    monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
+    prepare(None)
+    assert os.environ[LOCAL_ONLY] == "0"

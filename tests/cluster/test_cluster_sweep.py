@@ -1,4 +1,5 @@
-"""A tiny sweep (Optuna's TPE, ASHA) writes a best config that train.py accepts (slow)."""
+"""A tiny sweep (Optuna's TPE, ASHA) on a local Ray instance writes a best config that
+train.py accepts (slow); the instance listens on loopback alone."""
 
 from __future__ import annotations
 
@@ -6,10 +7,13 @@ import importlib.util
 import json
 import subprocess
 import sys
+import time
 from pathlib import Path
 
+import psutil
 import pytest
 import yaml
+from ray_env import home_ray_state, is_loopback, ray_env
 
 # the test drives exoped-study in subprocesses: it needs the cluster extra, not its import here
 if importlib.util.find_spec("ray") is None or importlib.util.find_spec("optuna") is None:
@@ -18,9 +22,31 @@ if importlib.util.find_spec("ray") is None or importlib.util.find_spec("optuna")
 ROOT = Path(__file__).resolve().parents[2]
 
 
+def _listening_below(proc: subprocess.Popen) -> list[tuple[str, int, str]]:
+    """The listening sockets of ``proc``'s descendants (the local Ray instance it started)."""
+    out = []
+    try:
+        children = psutil.Process(proc.pid).children(recursive=True)
+    except psutil.Error:
+        return out
+    for child in children:
+        try:
+            name = child.name()
+            out += [
+                (c.laddr.ip, c.laddr.port, name)
+                for c in child.net_connections("inet")
+                if c.status == psutil.CONN_LISTEN
+            ]
+        except psutil.Error:
+            pass
+    return out
+
+
 @pytest.mark.slow
-@pytest.mark.timeout(600)
+@pytest.mark.timeout(1800)  # a hang guard only
 def test_a_tiny_sweep_writes_a_best_config_that_train_py_accepts(tmp_path):
+    home_before = home_ray_state()
+    env = ray_env(tmp_path / "ray")
     sweep = {
         "name": "s",
         "out": str(tmp_path / "sweep"),
@@ -39,15 +65,25 @@ def test_a_tiny_sweep_writes_a_best_config_that_train_py_accepts(tmp_path):
     }
     path = tmp_path / "sweep.yaml"
     path.write_text(yaml.safe_dump(sweep))
-    tuned = subprocess.run(
-        [sys.executable, "-m", "exoped_rl.cli.study", "tune", str(path), "--num-cpus", "2"],
-        capture_output=True,
-        text=True,
-        timeout=420,
-        cwd=ROOT,
-    )
-    assert tuned.returncode == 0, tuned.stdout[-3000:] + tuned.stderr[-3000:]
-    assert "Started a local Ray instance" in tuned.stdout + tuned.stderr  # no address given
+    # the sockets of the local instance, looked at while it runs
+    with (tmp_path / "tune.log").open("w+") as log:
+        proc = subprocess.Popen(
+            [sys.executable, "-m", "exoped_rl.cli.study", "tune", str(path), "--num-cpus", "2"],
+            stdout=log,
+            stderr=subprocess.STDOUT,
+            cwd=ROOT,
+            env=env,
+        )
+        sockets: set[tuple[str, int, str]] = set()
+        while proc.poll() is None:
+            sockets.update(_listening_below(proc))
+            time.sleep(0.5)
+        log.seek(0)
+        text = log.read()
+    assert proc.returncode == 0, text[-6000:]
+    assert "Started a local Ray instance" in text  # no address given
+    assert {"gcs_server", "raylet"} <= {name for *_, name in sockets}, sockets
+    assert all(is_loopback(ip) for ip, *_ in sockets), sockets
     out = tmp_path / "sweep"
     best = json.loads((out / "best.json").read_text())
     assert best["trials"] == 4 and best["errors"] == 0
@@ -57,6 +93,8 @@ def test_a_tiny_sweep_writes_a_best_config_that_train_py_accepts(tmp_path):
     for config in trials:
         train = yaml.safe_load(config.read_text())["train"]
         assert (train["eval_seed"], train["eval_episodes"]) == (1_000_000, 1)
+        attempts = json.loads((config.parent / "node.json").read_text())["attempts"]
+        assert all(is_loopback(a["node_ip"]) for a in attempts), attempts
     # the best config: the sweep's values in the smoke config, accepted by train.py
     written = yaml.safe_load((out / "best.yaml").read_text())
     for key, value in best["params"].items():
@@ -69,9 +107,11 @@ def test_a_tiny_sweep_writes_a_best_config_that_train_py_accepts(tmp_path):
         [sys.executable, "train.py", "--config", str(out / "best.yaml"), "--out", str(tmp_path)],
         capture_output=True,
         text=True,
-        timeout=300,
         cwd=ROOT,
     )
     assert trained.returncode == 0, trained.stdout[-2000:] + trained.stderr[-2000:]
     run = Path(trained.stdout.strip().splitlines()[-1])
     assert json.loads((run / "status.json").read_text())["state"] == "complete"
+    # the instance used the test's token: nothing in the test's home folder, the real one untouched
+    assert not (Path(env["HOME"]) / ".ray").exists()
+    assert home_ray_state() == home_before
