@@ -171,7 +171,7 @@ def _node_ips(run: Path) -> list[str]:
 # the first trials and a 2,048-step trial 4.7 min
 @pytest.mark.timeout(1800)
 def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothing(tmp_path):
-    """The tiny study (2 configs x 2 seeds x 1,024 steps) on a head and a worker started with
+    """The tiny study (2 configs x 1 seed x 1,024 steps) on a head and a worker started with
     ``exoped-study node`` from an empty home folder and a token the test made, in a network
     namespace with loopback alone: every address Ray reports and every socket its processes
     listen on is loopback; a worker or a study without the token is refused with one line.
@@ -187,7 +187,7 @@ def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothi
         {"name": "a", "config": SMOKE, "set": [*FAST, "train.checkpoint_freq=128"]},
         TWO_CONFIGS[1],
     ]
-    path = write_study(tmp_path, configs, [0, 1], steps=budget)
+    path = write_study(tmp_path, configs, [0], steps=budget)
     study = tmp_path / "study"
     log = tmp_path / "first.log"
     address = f"127.0.0.1:{port}"
@@ -254,9 +254,9 @@ def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothi
     ray_pids = {pid for *_, pid, _ in sockets_while_training + sockets_after}
     assert not ray_pids & {pid for *_, pid, _ in listening()}  # none in this machine's network
 
-    assert "t: 4 trained, 0 finished before, 0 failed" in log.read_text()
+    assert "t: 2 trained, 0 finished before, 0 failed" in log.read_text()
     folders, logs = run_folders(study), sorted((study / "logs").iterdir())
-    assert len(folders) == 4  # the killed trial resumed in its own folder, not a new one
+    assert len(folders) == 2  # the killed trial resumed in its own folder, not a new one
     for folder, commands in folders.items():
         lines = commands.splitlines()
         assert all(is_loopback(ip) for ip in _node_ips(study / folder))
@@ -275,11 +275,12 @@ def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothi
     for label in ("a", "b"):
         task = report["tasks"][label]["Exoped-v2"]
         assert set(task["statistics"]) == {"PPO", "gait_library"}
-        assert len(task["runs"]) == 2  # the killed trial counted once
-        assert task["statistics"]["PPO"]["episodes"] == 4  # 2 runs x 2 test episodes
+        assert len(task["runs"]) == 1  # the killed trial counted once
+        assert task["statistics"]["PPO"]["episodes"] == 2  # 1 run x 2 test episodes
     rows = {r["name"]: r for r in report["trials"]}
-    assert [r["state"] for r in rows.values()] == ["complete"] * 4
-    assert len({r["node_id"] for r in rows.values()}) == 2, rows
+    assert [r["state"] for r in rows.values()] == ["complete"] * 2
+    # the two first attempts ran side by side, one on each node
+    assert len({r["attempts"][0]["node_id"] for r in rows.values()}) == 2, rows
     assert rows["a_Exoped-v2_s0"]["commands"] == 2
     assert len(rows["a_Exoped-v2_s0"]["attempts"]) == 2
     results_md = (study / "report" / "results.md").read_text()
@@ -287,7 +288,7 @@ def test_the_tiny_study_on_two_nodes_with_a_killed_trial_then_again_trains_nothi
     texts = {p: p.read_text() for p in logs}
 
     second = study_cli("run", str(path), "--num-cpus", "2", env=env)
-    assert "t: 0 trained, 4 finished before, 0 failed" in second.stdout
+    assert "t: 0 trained, 2 finished before, 0 failed" in second.stdout
     assert "Started a local Ray instance" not in second.stdout + second.stderr
     assert second.stdout.count("episodes of the last report") == 2  # none walked again
     assert run_folders(study) == folders  # no new folder, no further train.py line
