@@ -125,3 +125,20 @@ def test_loop_rate_calls_each_input_in_turn_and_divides_by_the_clock(monkeypatch
     seen = []
     assert harness.loop_rate(seen.append, [3, 1, 2], per_call=8.0) == 3 * 8.0 / 2.0
     assert seen == [3, 1, 2]
+
+
+def test_the_tick_profile_reports_each_size_and_its_parts(tmp_path, capsys):
+    from benchmarks import profile_tick
+
+    out = tmp_path / "profile.md"
+    assert (
+        profile_tick.main(["--sizes", "1", "2", "--ticks", "5", "--top", "3", "--out", str(out)])
+        == 0
+    )
+    text = out.read_text()
+    assert text in capsys.readouterr().out  # printed, and written
+    for n in (1, 2):
+        assert f"## N = {n}: 5 ticks" in text
+    assert "inside MuJoCo" in text and "| exoped_env/sim |" in text
+    with pytest.raises(SystemExit):
+        profile_tick.main(["--ticks", "0"])
