@@ -109,23 +109,24 @@ def drive_record(dt: float, episodes: int) -> dict[str, float]:
     """The drives under ``gait_library`` in single envs: the largest excess over the
     speed-torque line (N m), the RMS change of the motor current over 2 ms (A), whether every
     state stayed finite."""
+    import gymnasium as gym
+
     from exoped_env.core.actuators import torque_limits
     from exoped_env.core.drive_data import DriveParams
-    from exoped_env.envs.exoped import ExopedEnv
     from policies import make_baseline
 
     drive = DriveParams()
     excess, changes, finite = -np.inf, [], True
     every = max(1, round(0.002 / dt))  # substeps per 2 ms
     for k in range(episodes):
-        env = ExopedEnv(physics_dt=dt)
+        env = gym.make("Exoped-v2", physics_dt=dt)  # its time limit ends the episode
         policy = make_baseline("gait_library", env)
         obs, _ = env.reset(seed=SEED + k)
         current = []
         while True:
             action, _ = policy.predict(obs[None], deterministic=True)
             obs, _, terminated, truncated, _ = env.step(action[0])
-            tick = env.last_tick
+            tick = env.unwrapped.last_tick
             lower, upper = torque_limits(tick.joint_velocity, drive)
             excess = max(excess, float(np.maximum(tick.torque - upper, lower - tick.torque).max()))
             current.append(tick.current.reshape(-1, 4))
