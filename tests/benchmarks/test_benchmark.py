@@ -142,3 +142,13 @@ def test_the_tick_profile_reports_each_size_and_its_parts(tmp_path, capsys):
     assert "inside MuJoCo" in text and "| exoped_env/sim |" in text
     with pytest.raises(SystemExit):
         profile_tick.main(["--ticks", "0"])
+
+
+def test_the_sizes_benchmark_reports_rate_and_memory_of_each_n(capsys):
+    from benchmarks import sizes
+
+    assert sizes.main(["--sizes", "1", "2", "--ticks", "3", "--repeats", "1"]) == 0
+    rows = [line for line in capsys.readouterr().out.splitlines() if line.startswith("| ")]
+    assert [r.split("|")[1].strip() for r in rows[1:]] == ["1", "2"]
+    with pytest.raises(SystemExit):
+        sizes.main(["--sizes", "0"])
