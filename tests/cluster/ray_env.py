@@ -88,6 +88,8 @@ class LoopbackHost:
             subprocess.run(
                 ["ip", "-n", self.name, "link", "set", "lo", "up"], check=True, capture_output=True
             )
+            # `ip netns exec` also mounts the hosts file and /sys: a sandbox may refuse that
+            subprocess.run([*self.prefix, "true"], check=True, capture_output=True)
         except BaseException:
             self.remove()
             raise
