@@ -117,41 +117,47 @@ def single_rtf(env_id: str, sim_seconds: float) -> Contender:
     return Contender(key, f"{env_id} real-time factor, {what}", "sim s / wall s", measure)
 
 
-def vector_rate(n: int, steps: int, nthread: int) -> tuple[Contender, Contender]:
-    """ExopedVectorEnv with random actions: env steps/s; and its bare batched physics."""
+def vector_env(n: int, nthread: int | None = None, **env_kwargs: Any) -> Any:
+    """An ``ExopedVectorEnv`` of ``n`` envs (``env_kwargs``), reset with seed 0."""
     from exoped_env.envs.vector import ExopedVectorEnv
 
-    venv = ExopedVectorEnv(n, nthread=nthread)
+    venv = ExopedVectorEnv(n, nthread=nthread, **env_kwargs)
     venv.reset(seed=0)
-    rng = np.random.default_rng(0)
-    actions = rng.uniform(-1.0, 1.0, (steps, n, 3))
+    return venv
 
-    def env_rate() -> float:
-        return loop_rate(venv.step, actions, n)
 
-    core = venv.core
+def env_rate(venv: Any, steps: int) -> Contender:
+    """``venv`` (an ``ExopedVectorEnv``) with random actions: env steps/s."""
+    n = venv.num_envs
+    actions = np.random.default_rng(0).uniform(-1.0, 1.0, (steps, n, 3))
+    return Contender(
+        f"vector_{n}",
+        f"ExopedVectorEnv N={n}, env steps/s, random actions",
+        "steps/s",
+        lambda: loop_rate(venv.step, actions, n),
+    )
+
+
+def bare_rate(core: Any, steps: int, nthread: int | None = None) -> Contender:
+    """The bare batched physics of ``core`` (an ``ExopedBatch``: its model, N and substeps)
+    with constant standing controls: env steps/s."""
+    n = core.n_envs
     physics = BatchPhysics(core.model, n, core.n_substeps, nthread)
     physics.reset(np.arange(n), np.tile(core.model.qpos0, (n, 1)), np.zeros((n, core.model.nv)))
     ctrl = physics.control_buffer()
     ctrl[:] = 0.0  # standing setpoints, held
-
-    def bare_rate() -> float:
-        return loop_rate(lambda _: physics.tick(ctrl), range(steps), n)
-
-    return (
-        Contender(
-            f"vector_{n}",
-            f"ExopedVectorEnv N={n}, env steps/s, random actions",
-            "steps/s",
-            env_rate,
-        ),
-        Contender(
-            f"bare_{n}",
-            f"bare batched physics N={n} (same Batch calls, constant ctrl)",
-            "steps/s",
-            bare_rate,
-        ),
+    return Contender(
+        f"bare_{n}",
+        f"bare batched physics N={n} (same Batch calls, constant ctrl)",
+        "steps/s",
+        lambda: loop_rate(lambda _: physics.tick(ctrl), range(steps), n),
     )
+
+
+def vector_rate(n: int, steps: int, nthread: int) -> tuple[Contender, Contender]:
+    """ExopedVectorEnv with random actions: env steps/s; and its bare batched physics."""
+    venv = vector_env(n, nthread)
+    return env_rate(venv, steps), bare_rate(venv.core, steps, nthread)
 
 
 def subproc_rate(env_id: str, steps: int) -> tuple[Contender, Any]:

@@ -109,6 +109,22 @@ def record(
     return values
 
 
+def check_at_least(parser: Any, minimum: int, **values: int | Sequence[int]) -> None:
+    """``parser.error`` naming the option (``ticks`` for ``--ticks``) whose value (or one of
+    whose values) is below ``minimum``."""
+    for key, value in values.items():
+        for v in value if isinstance(value, Sequence) else (value,):
+            if v < minimum:
+                parser.error(f"--{key} must be at least {minimum}, got {v}")
+
+
+def publish(text: str, out: Path | None) -> None:
+    """Print a command's report, and write it to ``out`` too if given."""
+    print(text)
+    if out is not None:
+        out.write_text(text)
+
+
 def progress(tag: str, message: str) -> None:
     """A progress line on stderr (the report goes to stdout)."""
     print(f"[{tag}] {message}", file=sys.stderr, flush=True)

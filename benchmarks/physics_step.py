@@ -21,6 +21,8 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from benchmarks.harness import check_at_least, publish
+
 REFERENCE_DT = 0.001  # s
 SEED = 3_000_000  # episodes no study uses
 BASELINES = ("gait_library", "experiment2", "scaling")
@@ -172,21 +174,14 @@ def drive_checks(ref: dict[str, float], coarse: dict[str, float]) -> list[Check]
 
 
 def bare_physics_rate(dt: float, ticks: int = 300, n: int = 32) -> float:
-    """Env ticks per second of the bare batched physics at ``dt`` (20 ms ticks)."""
-    from exoped_env.envs.vector import ExopedVectorEnv
-    from exoped_env.sim.physics import BatchPhysics
+    """Env ticks per second of the bare batched physics at ``dt`` (20 ms ticks), after one
+    warm-up measurement."""
+    from benchmarks.batch import bare_rate, vector_env
 
-    venv = ExopedVectorEnv(n, physics_dt=dt)
-    core = venv.core
-    physics = BatchPhysics(core.model, n, core.n_substeps, None)
-    physics.reset(np.arange(n), np.tile(core.model.qpos0, (n, 1)), np.zeros((n, core.model.nv)))
-    ctrl = physics.control_buffer()
-    ctrl[:] = 0.0
-    physics.tick(ctrl)
-    start = time.perf_counter()
-    for _ in range(ticks):
-        physics.tick(ctrl)
-    rate = n * ticks / (time.perf_counter() - start)
+    venv = vector_env(n, physics_dt=dt)
+    contender = bare_rate(venv.core, ticks)
+    contender.measure()
+    rate = contender.measure()
     venv.close()
     return rate
 
@@ -266,15 +261,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = parser.parse_args(argv)
     if not (REFERENCE_DT < args.dt <= 0.01):
         parser.error(f"--dt must be in ({REFERENCE_DT}, 0.01] s, got {args.dt}")
-    if args.episodes < 2:
-        parser.error(f"--episodes must be at least 2, got {args.episodes}")
+    check_at_least(parser, 2, episodes=args.episodes)
     import exoped_env  # noqa: F401  (registers the ids)
     from exoped_rl.walk_tests import DEFAULT_HEIGHTS
 
     text, _ = report(args.dt, args.episodes, args.heights or DEFAULT_HEIGHTS)
-    print(text)
-    if args.out is not None:
-        args.out.write_text(text)
+    publish(text, args.out)
     return 0
 
 

@@ -26,6 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from benchmarks.harness import check_at_least, publish
+
 
 def _where(filename: str) -> str:
     """The part of the code a profiled function belongs to."""
@@ -110,21 +112,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--env", default="Exoped-v2")
     parser.add_argument("--out", type=Path, help="also write the report here (Markdown)")
     args = parser.parse_args(argv)
-    for name, value in (
-        ("--ticks", args.ticks),
-        ("--top", args.top),
-        *(("--sizes", n) for n in args.sizes),
-    ):
-        if value < 1:
-            parser.error(f"{name} must be at least 1, got {value}")
+    check_at_least(parser, 1, ticks=args.ticks, top=args.top, sizes=args.sizes)
     import exoped_env  # noqa: F401  (registers the ids)
 
     text = f"# One batch tick of {args.env}, profiled\n\n" + "\n".join(
         report(args.env, n, args.ticks, args.top) for n in args.sizes
     )
-    print(text)
-    if args.out is not None:
-        args.out.write_text(text)
+    publish(text, args.out)
     return 0
 
 

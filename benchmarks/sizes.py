@@ -18,9 +18,8 @@ import subprocess
 import sys
 from collections.abc import Sequence
 
-import numpy as np
-
-from benchmarks.harness import Contender, interleave, loop_rate, machine_info, progress
+from benchmarks.batch import env_rate, vector_env
+from benchmarks.harness import check_at_least, interleave, machine_info, progress
 
 _HOLD = """
 import json, sys, numpy as np, psutil
@@ -48,23 +47,10 @@ def resident_mb(n: int, ticks: int) -> float:
 
 
 def rates(sizes: Sequence[int], ticks: int, repeats: int) -> dict[int, list[float]]:
-    from exoped_env.envs.vector import ExopedVectorEnv
-
-    contenders = []
-    for n in sizes:
-        venv = ExopedVectorEnv(n)
-        venv.reset(seed=0)
-        actions = np.random.default_rng(0).uniform(-1.0, 1.0, (ticks, n, 3))
-        contenders.append(
-            Contender(
-                str(n),
-                f"N={n}",
-                "env ticks/s",
-                lambda v=venv, a=actions, n=n: loop_rate(v.step, a, n),
-            )
-        )
-    values = interleave(contenders, repeats)
-    return {int(k): v for k, v in values.items()}
+    """Env ticks/s of every N, in interleaved rounds."""
+    contenders = {n: env_rate(vector_env(n), ticks) for n in sizes}
+    values = interleave(list(contenders.values()), repeats)
+    return {n: values[c.name] for n, c in contenders.items()}
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -75,14 +61,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument("--ticks", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args(argv)
-    for name, values in (
-        ("--sizes", args.sizes),
-        ("--ticks", [args.ticks]),
-        ("--repeats", [args.repeats]),
-    ):
-        for v in values:
-            if v < 1:
-                parser.error(f"{name} must be at least 1, got {v}")
+    check_at_least(parser, 1, sizes=args.sizes, ticks=args.ticks, repeats=args.repeats)
     progress("sizes", f"rates of N in {args.sizes}, {args.repeats} rounds")
     measured = rates(args.sizes, args.ticks, args.repeats)
     progress("sizes", "memory, a fresh process per N")

@@ -155,14 +155,15 @@ def start_node(ray_start_args: Sequence[str]) -> None:
     if address is None and "--address" in args[:-1]:
         address = args[args.index("--address") + 1]
     what = "a Ray head" if head else f"the Ray cluster at {address}"
-    if head and _token_required():
+    if not head:
+        require_token(what)
+    elif _token_required():  # a head has no cluster to take a token from yet
         raise ClusterAuthError(
             "Ray's token authentication is on and no token is here: make one with "
             "`ray get-auth-token --generate` (it writes ~/.ray/auth_token), then put the same "
             "token on every node before starting it (docs/cluster.md, 'Ray's network and its "
             "token')"
         )
-    require_token(what)
     from ray.exceptions import AuthenticationError
     from ray.scripts.scripts import cli
 

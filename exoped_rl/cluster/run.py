@@ -34,6 +34,7 @@ from exoped_rl.cluster.trial import (
     NODE_FILE,
     find_run,
     is_finished,
+    read_json,
     run_state,
     run_trial,
 )
@@ -149,13 +150,6 @@ def run_study(
 
 
 # --------------------------------------------------------------------------------- report
-def _read_json(path: Path) -> Any:
-    try:
-        return json.loads(path.read_text())
-    except (FileNotFoundError, json.JSONDecodeError):
-        return None
-
-
 def trial_rows(study: StudyConfig, planned: Sequence[Planned]) -> list[dict[str, Any]]:
     """One row per run of the grid: its folder, state, steps and nodes."""
     rows = []
@@ -170,9 +164,9 @@ def trial_rows(study: StudyConfig, planned: Sequence[Planned]) -> list[dict[str,
         }
         if p.run_dir is not None:
             state = run_state(p.run_dir)
-            nodes = _read_json(p.run_dir / NODE_FILE) or {}
+            nodes = read_json(p.run_dir / NODE_FILE) or {}
             commands = (p.run_dir / "command.txt").read_text().splitlines()
-            status = _read_json(p.run_dir / "status.json") or {}
+            status = read_json(p.run_dir / "status.json") or {}
             row.update(
                 run_dir=str(p.run_dir.relative_to(study.out)),
                 state=state.state,
@@ -287,7 +281,7 @@ def report_study(
 
     out = Path(study.out) / "report" if out is None else Path(out)
     out.mkdir(parents=True, exist_ok=True)
-    before = {} if fresh else (_read_json(out / "study.json") or {}).get("tasks", {})
+    before = {} if fresh else (read_json(out / "study.json") or {}).get("tasks", {})
     planned = plan(study)
     t = study.test
     seeds = list(range(t.seed, t.last + 1))

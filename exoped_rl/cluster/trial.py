@@ -36,6 +36,7 @@ __all__ = [
     "RunState",
     "TrialFailed",
     "find_run",
+    "read_json",
     "run_state",
     "run_trial",
 ]
@@ -75,7 +76,8 @@ def node_record() -> dict[str, Any]:
 
 
 # ------------------------------------------------------------------------------ run folders
-def _read_json(path: Path) -> Any:
+def read_json(path: Path) -> Any:
+    """A JSON file's content (None: missing, or not complete JSON yet)."""
     try:
         return json.loads(path.read_text())
     except (FileNotFoundError, json.JSONDecodeError):
@@ -110,7 +112,7 @@ def run_state(run_dir: Path) -> RunState:
     from exoped_rl.run_folder import RunPaths, list_checkpoints
 
     paths = RunPaths(run_dir)
-    status = _read_json(paths.status) or {}
+    status = read_json(paths.status) or {}
     return RunState(
         run_dir,
         status.get("state", "new"),
@@ -130,7 +132,7 @@ def _record_node(run_dir: Path, attempt: dict[str, Any]) -> None:
     from exoped_rl.run_folder import write_json
 
     path = run_dir / NODE_FILE
-    data = _read_json(path) or {"attempts": []}
+    data = read_json(path) or {"attempts": []}
     attempts = [a for a in data["attempts"] if a.get("started") != attempt["started"]]
     data["attempts"] = [*attempts, attempt]
     data.update({k: attempt[k] for k in ("node_id", "node_ip", "hostname")})
@@ -320,7 +322,7 @@ def run_trial(
 
 def _final(run_dir: Path, resumed: bool, trained: bool) -> dict[str, Any]:
     state = run_state(run_dir)
-    status = _read_json(run_dir / "status.json") or {}
+    status = read_json(run_dir / "status.json") or {}
     curve = _curve_rows(run_dir)
     best = status.get("best_mean_reward")
     return {
