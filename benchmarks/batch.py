@@ -1,6 +1,6 @@
 """Benchmark of the batched environments: N exoskeletons per call, against the alternatives.
 
-    python -m benchmarks.batch [--quick] [--memory] [--json OUT]
+    python -m benchmarks.batch [--quick] [--memory] [--reference REV] [--json OUT]
 
 All contenders of a measurement run interleaved in one process and the goals are paired
 ratios measured in the same run (``benchmarks.harness``):
@@ -12,6 +12,10 @@ ratios measured in the same run (``benchmarks.harness``):
 - SB3 PPO training steps/s through ``ExopedVecEnv`` (N 16, 32) and through
   ``SubprocVecEnv(2)``, at the same rollout size (n_steps x n_envs), epochs and batch size;
 - the single env's real-time factor against ``Walker2d-v5``'s, both through ``gym.make``;
+- the stride interface against the tick interface in a batch of 32, driven by the gait
+  library (``benchmarks.strides``);
+- optionally (``--reference REV``) ``ExopedVectorEnv`` at N = 64 of commit ``REV``, in a child
+  process from a worktree of it, interleaved with this checkout's (``benchmarks.reference``);
 - optionally (``--memory``) the RSS growth over 1M env steps at N = 64.
 """
 
@@ -39,6 +43,7 @@ from benchmarks.harness import (
     progress,
     record,
 )
+from benchmarks.reference import ReferenceEnv
 from exoped_env.sim.physics import BatchPhysics, default_threads
 
 EXOPED_ID = "Exoped-v2"
@@ -47,6 +52,7 @@ N_WORKERS = 2  # SubprocVecEnv workers
 CONSTANT_GAIT = (0.6, 0.1, 1.2)  # Ls m, Hs m, ts s: the single env's real-time factor
 SIZES_N = (1, 8, 32, 64)
 PPO_N_ENVS = (16, 32)
+REFERENCE_N = 64  # the batch size at which --reference compares two commits
 ROLLOUT = 4096  # n_steps x n_envs of every PPO contender
 PPO_BATCH = 256
 PPO_EPOCHS = 10
@@ -63,6 +69,7 @@ class BatchSizes:
     warmup: int = 1
     memory_steps: int = 1_000_000
     sim_seconds: float = 20.0
+    stride_seconds: float = 5.0  # inside step, per stride- or tick-interface round
 
 
 FULL = BatchSizes()
@@ -73,6 +80,7 @@ QUICK = BatchSizes(
     repeats=3,
     memory_steps=100_000,
     sim_seconds=10.0,
+    stride_seconds=2.0,
 )
 
 
@@ -245,7 +253,20 @@ def memory_growth(steps: int, n: int = 64) -> MemoryGrowth:
     return MemoryGrowth(vector_steps * n, start, process.memory_info().rss / 2**20)
 
 
-def run(sizes: BatchSizes, memory: bool = False) -> dict[str, Any]:
+def interface_rate(decision: str, n: int, seconds: float) -> Contender:
+    """Env ticks per second inside ``step`` of the ``decision`` interface ("tick" or
+    "stride") in a batch of ``n``, driven by the gait library (``benchmarks.strides``)."""
+    from benchmarks.strides import rate
+
+    return Contender(
+        f"{decision}_interface_{n}",
+        f"{decision} interface N={n}, env ticks/s inside step, the gait library",
+        "ticks/s",
+        lambda: rate(decision, n, seconds, "library", 0.0, 0)[0],
+    )
+
+
+def run(sizes: BatchSizes, memory: bool = False, reference: str | None = None) -> dict[str, Any]:
     nthread = default_threads()
     report: dict[str, Any] = {
         "machine": machine_info() | {"threads": nthread},
@@ -259,7 +280,19 @@ def run(sizes: BatchSizes, memory: bool = False) -> dict[str, Any]:
 
     _progress(f"vector env vs bare batched physics, N in {SIZES_N}, {nthread} threads")
     pairs = [vector_rate(n, sizes.vector_steps, nthread) for n in SIZES_N]
-    values = measure([c for pair in pairs for c in pair])
+    contenders = [c for pair in pairs for c in pair]
+    other = None
+    if reference is not None:
+        _progress(f"the reference: ExopedVectorEnv N = {REFERENCE_N} of {reference}")
+        other = ReferenceEnv(reference, REFERENCE_N, sizes.vector_steps, nthread)
+        contenders.append(other.contender())
+    try:
+        values = measure(contenders)
+    finally:
+        if other is not None:
+            other.close()
+    _progress("stride interface vs tick interface, N = 32")
+    values |= measure([interface_rate(d, 32, sizes.stride_seconds) for d in ("tick", "stride")])
     _progress("SubprocVecEnv(2): Exoped-v2 and Walker2d-v5")
     sub_exoped, venv_exoped = subproc_rate(EXOPED_ID, sizes.subproc_steps)
     sub_walker, venv_walker = subproc_rate(WALKER_ID, sizes.subproc_steps)
@@ -296,6 +329,20 @@ def run(sizes: BatchSizes, memory: bool = False) -> dict[str, Any]:
             0.7,
         ),
         Goal(
+            "vector_vs_bare_64",
+            "ExopedVectorEnv / bare batched physics, N = 64",
+            paired_ratio(values["vector_64"], values["bare_64"]),
+            ">=",
+            0.95,
+        ),
+        Goal(
+            "stride_vs_tick",
+            "stride interface / tick interface, N = 32, env ticks/s",
+            paired_ratio(values["stride_interface_32"], values["tick_interface_32"]),
+            ">=",
+            0.8,
+        ),
+        Goal(
             "vector_vs_subproc",
             "ExopedVectorEnv N = 32 / single env via SubprocVecEnv(2)",
             paired_ratio(values["vector_32"], values["subproc_exoped"]),
@@ -324,6 +371,16 @@ def run(sizes: BatchSizes, memory: bool = False) -> dict[str, Any]:
             0.7,
         ),
     ]
+    if reference is not None:
+        goals.append(
+            Goal(
+                "vector_vs_reference",
+                f"ExopedVectorEnv N = {REFERENCE_N} / the same of {reference}",
+                paired_ratio(values[f"vector_{REFERENCE_N}"], values[f"reference_{REFERENCE_N}"]),
+                ">=",
+                1.5,
+            )
+        )
     if memory:
         _progress(f"memory over {sizes.memory_steps:,} env steps at N = 64")
         m = memory_growth(sizes.memory_steps)
@@ -345,9 +402,14 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="smaller sizes (a few minutes)")
     parser.add_argument("--memory", action="store_true", help="also the 1M-step memory run")
+    parser.add_argument(
+        "--reference",
+        metavar="REV",
+        help="also measure the batched env of this commit (a git worktree of it), N = 64",
+    )
     parser.add_argument("--json", type=Path, help="write the report as JSON here")
     args = parser.parse_args(argv)
-    report = run(QUICK if args.quick else FULL, memory=args.memory)
+    report = run(QUICK if args.quick else FULL, memory=args.memory, reference=args.reference)
     print(format_report(report))
     if "memory" in report:
         m = report["memory"]

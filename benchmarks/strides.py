@@ -47,7 +47,7 @@ class _Proposals:
         return np.clip(action, -1.0, 1.0), None
 
 
-def _rate(decision: str, n: int, seconds: float, policy: str, noise: float, seed: int):
+def rate(decision: str, n: int, seconds: float, policy: str, noise: float, seed: int):
     """(env ticks per second inside step, utilisation) of one run."""
     venv = gym.make_vec(
         "Exoped-v2",
@@ -86,8 +86,8 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     ratios, utilisations = [], []
     for k in range(args.repeats):
-        tick, _ = _rate("tick", args.envs, args.seconds, args.policy, args.noise, k)
-        stride, used = _rate("stride", args.envs, args.seconds, args.policy, args.noise, k)
+        tick, _ = rate("tick", args.envs, args.seconds, args.policy, args.noise, k)
+        stride, used = rate("stride", args.envs, args.seconds, args.policy, args.noise, k)
         ratios.append(stride / tick)
         utilisations.append(used)
         print(

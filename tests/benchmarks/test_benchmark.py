@@ -10,7 +10,7 @@ ROOT = Path(__file__).resolve().parents[2]
 if str(ROOT) not in sys.path:  # benchmarks/ is run from the checkout
     sys.path.insert(0, str(ROOT))
 
-from benchmarks import batch, harness  # noqa: E402
+from benchmarks import batch, harness, reference  # noqa: E402
 
 
 def _contender(name, values, calls):
@@ -85,16 +85,22 @@ def test_the_batch_benchmark_measures_every_contender_and_goal(monkeypatch):
         warmup=0,
         memory_steps=640,
         sim_seconds=0.2,
+        stride_seconds=0.2,
     )
-    report = batch.run(sizes, memory=True)
+    worktrees = set(reference.ROOT.glob(".git/worktrees/*"))
+    report = batch.run(sizes, memory=True, reference="HEAD")
     names = {f"{kind}_{n}" for kind in ("vector", "bare", "rtf_vector") for n in batch.SIZES_N}
     names |= {"subproc_exoped", "subproc_walker", "exoped_rtf", "walker_rtf"}
     names |= {f"ppo_batched_{n}" for n in batch.PPO_N_ENVS} | {"ppo_subproc_2"}
+    names |= {"tick_interface_32", "stride_interface_32", f"reference_{batch.REFERENCE_N}"}
     assert set(report["results"]) == names
     for name, entry in report["results"].items():
         assert len(entry["values"]) == 1 and entry["median"] > 0, name
     assert {g["key"] for g in report["goals"]} == {
         "vector_vs_bare",
+        "vector_vs_bare_64",
+        "stride_vs_tick",
+        "vector_vs_reference",
         "vector_vs_subproc",
         "vector_vs_walker",
         "ppo_vs_subproc",
@@ -102,6 +108,12 @@ def test_the_batch_benchmark_measures_every_contender_and_goal(monkeypatch):
         "memory",
     }
     assert report["memory"]["steps"] == 640
+    assert set(reference.ROOT.glob(".git/worktrees/*")) == worktrees, "its worktree is removed"
+
+
+def test_a_reference_that_git_does_not_know_is_refused_by_name():
+    with pytest.raises(RuntimeError, match="--reference no-such-commit: git worktree add"):
+        reference.ReferenceEnv("no-such-commit", 1, 1, 1)
 
 
 @pytest.mark.slow
