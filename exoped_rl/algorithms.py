@@ -28,10 +28,13 @@ from exoped_rl.config.hyperparams import Algorithm, NoiseConfig, algorithm_class
 from exoped_rl.config.schema import Config, ResidualConfig
 from exoped_rl.envs import make_env
 from exoped_rl.residual import wrap, wrap_vec
+from exoped_rl.stride_policy import tick_interface
 from exoped_rl.vec_env import ExopedVecEnv
 
 #: each learner's SB3 class, from the config's one table
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {a: algorithm_class(a) for a in get_args(Algorithm)}
+#: learners that run their own paired episodes on the tick interface (``exoped_rl.search``)
+SEARCH_ALGORITHMS = ("ars",)
 ACTIVATIONS = {
     "tanh": torch.nn.Tanh,
     "relu": torch.nn.ReLU,
@@ -46,21 +49,29 @@ _NOISES: dict[str, type[ActionNoise]] = {
 
 # ---------------------------------------------------------------------------------- envs
 def make_vec_env(
-    config: Config, seed: int, n_envs: int | None = None, vec_env: str | None = None
+    config: Config,
+    seed: int,
+    n_envs: int | None = None,
+    vec_env: str | None = None,
+    training: bool = True,
 ) -> VecEnv:
-    """Monitored vector env of ``config.env`` (env ``i`` seeded ``seed + i``), unnormalised."""
+    """Monitored vector env of ``config.env`` (env ``i`` seeded ``seed + i``), unnormalised.
+
+    A paired search (``SEARCH_ALGORITHMS``) trains on the tick interface and holds its
+    per-stride action itself (``exoped_rl.search``); its evaluation env is the config's."""
     n = config.env.n_envs if n_envs is None else n_envs
     kind = config.env.vec_env if vec_env is None else vec_env
+    kwargs = dict(config.env.kwargs)
+    if training and config.algo in SEARCH_ALGORITHMS:
+        kwargs = tick_interface(kwargs)
     if kind == "batched":
         batched: VecEnv = VecMonitor(
-            ExopedVecEnv(config.env.id, n, dict(config.env.kwargs), config.env.max_episode_steps)
+            ExopedVecEnv(config.env.id, n, kwargs, config.env.max_episode_steps)
         )
         batched.seed(seed)
         residual = config.env.residual
         return batched if residual is None else wrap_vec(batched, residual)
-    factory = _EnvFactory(
-        config.env.id, dict(config.env.kwargs), config.env.max_episode_steps, config.env.residual
-    )
+    factory = _EnvFactory(config.env.id, kwargs, config.env.max_episode_steps, config.env.residual)
     cls = SubprocVecEnv if kind == "subproc" else DummyVecEnv
     return sb3_make_vec_env(factory, n_envs=n, seed=seed, vec_env_cls=cls)
 
@@ -157,8 +168,8 @@ def build_model(config: Config, venv: VecEnv, tensorboard: Path | None) -> BaseA
         tensorboard_log=None if tensorboard is None else str(tensorboard),
         **algorithm_kwargs(config, int(np.prod(venv.action_space.shape))),
     )
-    if config.env.residual is not None:
-        zero_action_output(model)
+    if config.env.residual is not None and config.algo not in SEARCH_ALGORITHMS:
+        zero_action_output(model)  # a search's policy starts at zero weights and bias
     return model
 
 

@@ -38,7 +38,7 @@ class PerStride:
         self.core = core if core is not None else env.unwrapped.core
         n = self.core.n_envs
         self._held = np.zeros((n, 3), dtype=np.float32)
-        self._stride = np.full(n, -1, dtype=np.int64)
+        self.stride = np.full(n, -1, dtype=np.int64)  # each env's stride its action is of
 
     def predict(
         self,
@@ -50,7 +50,7 @@ class PerStride:
         obs = np.asarray(observation)
         single = obs.ndim == 1
         stride = self.core.gait.stride
-        new = (self.core.episode_ticks == 0) | (stride != self._stride)
+        new = (self.core.episode_ticks == 0) | (stride != self.stride)
         if episode_start is not None:
             new |= np.asarray(episode_start, dtype=bool).reshape(-1)
         if new.any():
@@ -59,6 +59,6 @@ class PerStride:
             )
             action = np.asarray(action, dtype=np.float32).reshape(-1, 3)
             self._held[new] = action[new]
-            self._stride = np.where(new, stride, self._stride)
+            self.stride = np.where(new, stride, self.stride)
         held = self._held.copy()
         return (held[0] if single else held), state

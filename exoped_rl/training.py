@@ -354,6 +354,7 @@ def make_eval_env(config: Config) -> VecEnv:
         seed=config.train.eval_seed,
         n_envs=config.train.eval_episodes,
         vec_env="batched" if config.env.vec_env == "batched" else "dummy",
+        training=False,
     )
     return normalized(config, venv, training=False)
 

@@ -80,6 +80,12 @@ class ExopedVecEnv(VecEnv):
         self._reset_options()
         return obs
 
+    def seed_each(self, seeds: Sequence[int]) -> None:
+        """The seed of each env's next reset (``seed(s)`` gives env ``i`` the seed ``s + i``)."""
+        if len(seeds) != self.num_envs:
+            raise ValueError(f"seeds must be {self.num_envs}, one per env, got {len(seeds)}")
+        self._seeds = [int(s) for s in seeds]
+
     def step_async(self, actions: np.ndarray) -> None:
         self._actions = np.asarray(actions)
 

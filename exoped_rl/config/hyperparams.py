@@ -41,7 +41,7 @@ from exoped_rl.config.validation import (
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
 
-Algorithm = Literal["ppo", "sac", "td3", "tqc", "crossq"]
+Algorithm = Literal["ppo", "sac", "td3", "tqc", "crossq", "ars"]
 
 
 def algorithm_class(algo: str) -> type[BaseAlgorithm]:
@@ -49,7 +49,10 @@ def algorithm_class(algo: str) -> type[BaseAlgorithm]:
     from sb3_contrib import TQC, CrossQ
     from stable_baselines3 import PPO, SAC, TD3
 
-    return {"ppo": PPO, "sac": SAC, "td3": TD3, "tqc": TQC, "crossq": CrossQ}[algo]
+    from exoped_rl.search import PairedARS
+
+    classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "tqc": TQC, "crossq": CrossQ, "ars": PairedARS}
+    return classes[algo]
 
 
 @functools.cache
@@ -168,6 +171,15 @@ TYPES: dict[str, dict[str, Any]] = {
     "crossq": {
         **{k: v for k, v in {**_SHARED, **_OFF_POLICY, **_SAC}.items() if k not in _TARGET_NETS},
         "policy_delay": _at_least(1),
+    },
+    # exoped_rl.search: augmented random search on paired episodes
+    "ars": {
+        "learning_rate": _RATE,
+        "n_directions": _at_least(1),
+        "n_top": _at_least(1) | None,
+        "noise_std": _float_in(0.0, 1.0, low_open=True),
+        "episodes": _at_least(1),
+        "obs_clip": _POSITIVE,
     },
 }
 _SCALARS: dict[Any, Any] = {int: Int, float: Float, bool: Bool, str: Str}
