@@ -255,12 +255,12 @@ def memory_growth(steps: int, n: int = 64) -> MemoryGrowth:
 
 def interface_rate(decision: str, n: int, seconds: float) -> Contender:
     """Env ticks per second inside ``step`` of the ``decision`` interface ("tick" or
-    "stride") in a batch of ``n``, driven by the gait library (``benchmarks.strides``)."""
+    "stride") in a batch of ``n``, driven by the speed-matched table (``benchmarks.strides``)."""
     from benchmarks.strides import rate
 
     return Contender(
         f"{decision}_interface_{n}",
-        f"{decision} interface N={n}, env ticks/s inside step, the gait library",
+        f"{decision} interface N={n}, env ticks/s inside step, the speed-matched table",
         "ticks/s",
         lambda: rate(decision, n, seconds, "library", 0.0, 0)[0],
     )

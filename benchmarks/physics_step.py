@@ -3,9 +3,9 @@
     python -m benchmarks.physics_step [--dt 0.002] [--episodes 100] [--heights H ...] [--out F]
 
 Runs the checks registered in ``docs/physics_step.md`` (written before the first run): the
-baselines on the same episodes at 1 ms and at ``--dt``, the 10-metre and six-minute walk tests
-of ``gait_library`` per height, and the drives (the speed-torque line, the current's chatter,
-finite states). Prints every check with both values and its verdict, and the speed of the bare
+baselines on the same episodes at 1 ms and at ``--dt``, the 10-metre and six-minute walk
+tests of ``speed_matched_library`` per height, and the drives (the speed-torque line, the
+current's chatter, finite states). Prints every check with both values and its verdict, and the speed of the bare
 physics at both steps. Exit code 0 whatever the verdict (it is a measurement, not a test).
 """
 
@@ -25,8 +25,8 @@ from benchmarks.harness import check_at_least, publish
 
 REFERENCE_DT = 0.001  # s
 SEED = 3_000_000  # episodes no study uses
-BASELINES = ("gait_library", "experiment2", "scaling")
-WALK_TEST_POLICY = "gait_library"
+BASELINES = ("speed_matched_library", "experiment2", "scaling")
+WALK_TEST_POLICY = "speed_matched_library"
 DRIVE_EPISODES = 5
 
 
@@ -108,7 +108,7 @@ def walk_test_checks(ref: dict[str, list], coarse: dict[str, list]) -> list[Chec
 
 
 def drive_record(dt: float, episodes: int) -> dict[str, float]:
-    """The drives under ``gait_library`` in single envs: the largest excess over the
+    """The drives under ``speed_matched_library`` in single envs: the largest excess over the
     speed-torque line (N m), the RMS change of the motor current over 2 ms (A), whether every
     state stayed finite."""
     import gymnasium as gym
@@ -122,7 +122,7 @@ def drive_record(dt: float, episodes: int) -> dict[str, float]:
     every = max(1, round(0.002 / dt))  # substeps per 2 ms
     for k in range(episodes):
         env = gym.make("Exoped-v2", physics_dt=dt)  # its time limit ends the episode
-        policy = make_baseline("gait_library", env)
+        policy = make_baseline(WALK_TEST_POLICY, env)
         obs, _ = env.reset(seed=SEED + k)
         current = []
         while True:

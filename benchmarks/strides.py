@@ -1,7 +1,7 @@
 """The stride interface against the tick interface: env ticks per second in a batch of N.
 
 Both interfaces run the same vector env (``gym.make_vec``, N envs, SAME_STEP autoreset),
-driven by the same policy: the gait library, or the gait library plus Gaussian noise held
+driven by the same policy: the speed-matched gait table, or that plus Gaussian noise held
 per stride (``--noise``, in action units: a stand-in for an exploring residual), or uniform
 random actions held per stride. Only the time inside ``step`` counts (not the policy's).
 The tick interface's rate is the reference; runs alternate (tick, stride, tick, ...) so that
@@ -33,7 +33,7 @@ class _Proposals:
     or a uniform random action; clipped to the action space."""
 
     def __init__(self, venv: gym.vector.VectorEnv, policy: str, noise: float, seed: int):
-        self.library = make_baseline("gait_library", venv)
+        self.library = make_baseline("speed_matched_library", venv)
         self.policy, self.noise = policy, noise
         self.rng = np.random.default_rng(seed)
 

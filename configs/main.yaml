@@ -14,7 +14,7 @@ train:
     train.eval_episodes: 10
 evaluate:
   env: null                          # the training env
-  policies: [gait_library, scaling, constant, experiment1, experiment2]
+  policies: [gait_library, speed_matched_library, scaling, constant, experiment1, experiment2]
   episodes: 20
   seed: 2000000                      # the learning study's test seeds: unseen in training
   which: best

@@ -1,4 +1,5 @@
-"""Build the gait library: the best constant gait for each band of pilot height and walking speed.
+"""Build the speed-matched table (``speed_matched_library``): for each band of pilot height
+and walking speed, the constant gait that walks closest to the band's speed.
 
 Exoskeletons with stored trajectories walk from a library of gaits chosen by the user's size
 and the speed asked for. Here every gait of a grid walks one level-ground episode per pilot
@@ -7,7 +8,7 @@ batched vector env, and for each speed band the library keeps the gait that, wit
 and within ``max_torque_ratio`` of the drives' continuous rating (RMS, worst joint), walks
 closest to the band's middle speed (less electrical energy breaks ties within 1 cm/s).
 
-    python scripts/build_gait_library.py --out policies/data/gait_library.json
+    python scripts/build_gait_library.py --out policies/data/speed_matched_library.json
 """
 
 from __future__ import annotations

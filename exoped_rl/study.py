@@ -31,9 +31,17 @@ TEST_SEED = 2_000_000  # first test episode's seed
 N_TEST = 100  # test episodes per run and per baseline
 REPS = 2000  # bootstrap resamples
 BASELINES: dict[str, tuple[str, ...]] = {
-    "Exoped-v2": ("gait_library", "scaling", "constant", "experiment1", "experiment2"),
+    "Exoped-v2": (
+        "gait_library",
+        "speed_matched_library",
+        "scaling",
+        "constant",
+        "experiment1",
+        "experiment2",
+    ),
     "ExopedObstacles-v2": (
         "obstacle_aware",
+        "obstacle_aware:over=speed_matched_library",
         "obstacle_aware:over=scaling",
         "gait_library",
         "scaling",

@@ -10,11 +10,15 @@ Registry: a name -> a factory ``(context: GaitContext, **params) -> BaselinePoli
   ``scaling`` or ``constant``) with the clearance raised and the landing of each stride
   moved around the obstacles it sees (``ExopedObstacles-v2`` only).
 - ``gait_library``: stored constant gaits by band of pilot height and commanded speed,
-  switched at stride starts (``policies/data/gait_library.json``, built by grid search).
+  switched at stride starts: per band the gait of the highest return of the level task's
+  reward (``policies/data/gait_library.json``, built by grid search).
+- ``speed_matched_library``: the same with the 3 x 3 table of the gait walking closest to each
+  band's speed within the drives' rating (``policies/data/speed_matched_library.json``; the
+  ``gait_library`` of versions before 0.6).
 - ``scaling``: step length in proportion to the pilot's leg length, step time from the
   commanded speed (dynamic similarity).
-- ``fastest_gait``: the gait library's fastest gait of the pilot's height band, held per
-  stride (``ExopedWalkTest-v1``'s distance walk; no speed command needed).
+- ``fastest_gait``: the speed-matched table's fastest gait of the pilot's height band, held
+  per stride (``ExopedWalkTest-v1``'s distance walk; no speed command needed).
 - ``thermal_pacing``: ``fastest_gait`` that steps down to the band's slower gaits when the
   hottest winding passes ``slow_above`` (90 deg C) and back up below ``speed_up_below``
   (80 deg C), at stride starts.
@@ -32,6 +36,7 @@ from typing import Any
 
 from policies.baselines import (
     DEFAULT_CONSTANT_GAIT,
+    SPEED_MATCHED_FILE,
     BaselinePolicy,
     ConstantGait,
     FastestGait,
@@ -53,6 +58,7 @@ BASELINES: dict[str, Factory] = {
     "obstacle_aware": ObstacleAwareGait,
     "scaling": ScalingRule,
     "gait_library": GaitLibrary,
+    "speed_matched_library": functools.partial(GaitLibrary, library=str(SPEED_MATCHED_FILE)),
     "fastest_gait": FastestGait,
     "thermal_pacing": ThermalPacing,
 }

@@ -373,7 +373,14 @@ class ScalingRule(_PilotAndCommand):
         return out
 
 
-LIBRARY_FILE = Path(__file__).resolve().parent / "data" / "gait_library.json"
+_DATA = Path(__file__).resolve().parent / "data"
+#: the gait library: per band of height and speed, the gait of the highest return of the
+#: level task's reward (``exoped_rl.fine_library``, ``docs/gait_library.md``)
+LIBRARY_FILE = _DATA / "gait_library.json"
+#: the 3 x 3 table of the gait walking closest to each band's speed within the drives'
+#: rating (``exoped_rl.gait_library``): the ``speed_matched_library`` baseline, and the
+#: levels of ``fastest_gait`` and ``thermal_pacing``
+SPEED_MATCHED_FILE = _DATA / "speed_matched_library.json"
 
 
 class GaitTable(NamedTuple):
@@ -406,9 +413,11 @@ class GaitLibrary(_PilotAndCommand):
     The way exoskeletons with stored trajectories are run: at each stride's start the gait
     of the band of the observed pilot height (the env's fixed pilot, ``pilot_height``, when
     it does not observe one) and of the commanded speed (``nominal_speed`` without a
-    command) is chosen from the library, which ``exoped_rl.gait_library`` built by grid
-    search (``policies/data/gait_library.json``). A command below the slowest band stands
-    (feet together); one above the fastest takes the fastest band's gait.
+    command) is chosen from the library: by default the gaits of the highest return of the
+    level task's reward, which ``exoped_rl.fine_library`` built by grid search
+    (``policies/data/gait_library.json``); ``library`` names another file, such as the
+    speed-matched 3 x 3 table (``speed_matched_library``). A command below the slowest band
+    stands (feet together); one above the fastest takes the fastest band's gait.
     """
 
     name = "gait_library"
@@ -442,7 +451,8 @@ class GaitLibrary(_PilotAndCommand):
 
 
 class FastestGait(StrideHeld):
-    """The gait library's fastest gait of the observed pilot's height band, held per stride.
+    """The speed-matched table's fastest gait of the observed pilot's height band, held per
+    stride (``library`` names another table).
 
     For a timed walk without a speed command (``ExopedWalkTest-v1``; it works on any
     Exoped env, ignoring a command): of the library's gaits of the pilot's height band (the
@@ -464,7 +474,7 @@ class FastestGait(StrideHeld):
     ) -> None:
         super().__init__(context)
         self.pilot_height = check_number("pilot_height", pilot_height, *PILOT_HEIGHT_LIMITS, "m")
-        table = load_gait_library(library)
+        table = load_gait_library(SPEED_MATCHED_FILE if library is None else library)
         for row in table.gaits:
             for values in row:
                 check_in_map(GaitParams(*values.tolist()), self.action_map)

@@ -23,6 +23,7 @@ from policies.baselines import (
     OBSTACLE_DISTANCE_SCALE,
     OBSTACLE_HEIGHT_SCALE,
     SENSOR_RANGE,
+    SPEED_MATCHED_FILE,
     GaitContext,
     GaitLibrary,
     ScalingRule,
@@ -53,7 +54,8 @@ class ObstacleAwareGait(StrideHeld):
     """A nominal gait that plans each stride's landing around the obstacles it sees.
 
     The nominal gait of each stride is that of the baseline ``over`` (``"gait_library"``,
-    ``"scaling"``: the observed pilot and command; ``"constant"``: ``step_length``,
+    ``"speed_matched_library"``, ``"scaling"``: the observed pilot and command; ``"constant"``:
+    ``step_length``,
     ``clearance``, ``step_time``), chosen at the stride's start; ``library`` names another
     gait library file for ``over="gait_library"`` (as ``gait_library:library=...``).
 
@@ -112,13 +114,20 @@ class ObstacleAwareGait(StrideHeld):
         super().__init__(context)
         if context.obstacle_depth is None:
             raise ValueError("obstacle_aware needs an obstacle env (ExopedObstacles-v2)")
-        inner = {"gait_library": GaitLibrary, "scaling": ScalingRule, "constant": None}
+        inner = {
+            "gait_library": GaitLibrary,
+            "speed_matched_library": GaitLibrary,
+            "scaling": ScalingRule,
+            "constant": None,
+        }
         if over not in inner:
             raise ValueError(f"over must be one of {sorted(inner)}, got {over!r}")
         if library is not None and over != "gait_library":
             raise ValueError(f"library applies to over='gait_library', not over={over!r}")
         self.over = over
-        if over == "gait_library":
+        if over == "speed_matched_library":
+            self._inner = GaitLibrary(context, library=str(SPEED_MATCHED_FILE))
+        elif over == "gait_library":
             self._inner = GaitLibrary(context, library=library)
         else:
             self._inner = None if inner[over] is None else inner[over](context)

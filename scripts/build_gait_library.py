@@ -1,6 +1,8 @@
-"""Build the gait library of the ``gait_library`` baseline (see exoped_rl/gait_library.py).
+"""Build the speed-matched 3 x 3 table of the ``speed_matched_library`` baseline (see
+exoped_rl/gait_library.py; the ``gait_library`` baseline's table is built by
+``python -m exoped_rl.fine_library``).
 
-python scripts/build_gait_library.py [--out policies/data/gait_library.json]
+python scripts/build_gait_library.py [--out policies/data/speed_matched_library.json]
 """
 
 from __future__ import annotations
@@ -17,7 +19,10 @@ from exoped_rl.gait_library import build, write  # noqa: E402
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument(
-        "--out", type=Path, default=Path("policies/data/gait_library.json"), help="JSON file"
+        "--out",
+        type=Path,
+        default=Path("policies/data/speed_matched_library.json"),
+        help="JSON file",
     )
     parser.add_argument(
         "--max-torque-ratio",

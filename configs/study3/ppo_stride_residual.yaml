@@ -11,7 +11,7 @@ env:
   kwargs: {decision: stride}
   n_envs: 16
   vec_env: batched
-  residual: {base: gait_library, scale: 0.3}
+  residual: {base: speed_matched_library, scale: 0.3}
 normalize:
   obs: true
   reward: true

@@ -10,7 +10,7 @@ env:
   kwargs: {}
   n_envs: 16
   vec_env: batched
-  residual: {base: gait_library, scale: 0.3, step_time_scale: 0.05}
+  residual: {base: speed_matched_library, scale: 0.3, step_time_scale: 0.05}
 normalize:
   obs: true
   reward: true

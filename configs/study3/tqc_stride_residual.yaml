@@ -12,7 +12,7 @@ env:
   kwargs: {decision: stride}
   n_envs: 4
   vec_env: batched
-  residual: {base: gait_library, scale: 0.3}
+  residual: {base: speed_matched_library, scale: 0.3}
 normalize:
   obs: true
   reward: false

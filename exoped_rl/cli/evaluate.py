@@ -7,8 +7,10 @@
 A POLICY is a run folder of train.py (its best model; --which final for the final one), a
 model file (.zip; VecNormalize statistics from <stem>_vecnormalize.pkl beside it), a shipped
 policy pretrained:<env id> (e.g. pretrained:Exoped-v2) or a baseline: experiment1,
-experiment2, constant[:step_length=..,clearance=..,step_time=..], gait_library, scaling,
-obstacle_aware[:over=gait_library|scaling|constant,...]. Episode i of every policy starts
+experiment2, constant[:step_length=..,clearance=..,step_time=..], gait_library,
+speed_matched_library, scaling,
+obstacle_aware[:over=gait_library|speed_matched_library|scaling|constant,...]. Episode i of
+every policy starts
 from reset(seed=SEED + i); the episodes run side by side in one batched vector env.
 
 Prints the table (return, distance, speed, speed error, falls, trips, jerk, energy, the

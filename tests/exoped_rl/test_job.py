@@ -35,7 +35,14 @@ def test_main_yaml_loads_to_its_values():
         ),
         evaluate=JobEvaluate(
             env=None,
-            policies=("gait_library", "scaling", "constant", "experiment1", "experiment2"),
+            policies=(
+                "gait_library",
+                "speed_matched_library",
+                "scaling",
+                "constant",
+                "experiment1",
+                "experiment2",
+            ),
             episodes=20,
             seed=2000000,
             which="best",

@@ -4,6 +4,7 @@ schedule through the env, and the obstacle-aware planner."""
 from __future__ import annotations
 
 import functools
+import json
 
 import gymnasium as gym
 import numpy as np
@@ -20,6 +21,7 @@ from exoped_rl import paper
 from policies import BASELINES, make_baseline, parse_baseline
 from policies.baselines import (
     ANKLE_SCALE,
+    LIBRARY_FILE,
     OBS_LEFT_ANKLE_X,
     OBS_RIGHT_ANKLE_X,
     OBS_SWING,
@@ -72,6 +74,7 @@ def test_registry_names():
         "obstacle_aware",
         "scaling",
         "gait_library",
+        "speed_matched_library",
         "fastest_gait",
         "thermal_pacing",
     }
@@ -369,13 +372,14 @@ def test_scaling_rule_stands_on_a_stop_command_and_reads_the_layout_from_the_env
 
 
 def test_gait_library_switches_at_stride_starts_by_band():
+    # the mechanics, on the speed-matched 3 x 3 table (whose slowest command stands)
     env = gym.make(
         "Exoped-v2",
         pilot_height_range=(1.6, 1.9),
         pilot_bmi_range=(20.0, 28.0),
         speed_command_range=(0.1, 0.3),
     )
-    policy = make_baseline("gait_library", env)
+    policy = make_baseline("speed_matched_library", env)
     s = env.unwrapped.observation_structure
     obs, _ = env.reset(seed=0)
     obs = np.tile(obs, (3, 1))
@@ -390,6 +394,24 @@ def test_gait_library_switches_at_stride_starts_by_band():
     obs[:, s["speed_command"].index.start] = 0.1  # a new command, mid-stride: held
     again, _ = policy.predict(obs, episode_start=np.zeros(3, dtype=bool))
     np.testing.assert_array_equal(again, action)
+
+
+def test_the_gait_library_is_the_table_chosen_by_return_and_walks_its_stop_band():
+    env = gym.make("Exoped-v2")
+    library, matched = (make_baseline(n, env) for n in ("gait_library", "speed_matched_library"))
+    assert library.gaits.shape == (7, 10, 3) and matched.gaits.shape == (3, 3, 3)
+    data = json.loads(LIBRARY_FILE.read_text())
+    assert data["chosen_by"].startswith("the return of Exoped-v2's reward")
+    s = env.unwrapped.observation_structure
+    obs, _ = env.reset(seed=0)
+    obs = np.tile(obs, (2, 1))
+    obs[:, s["pilot_height"].index.start] = 1.75
+    obs[:, s["speed_command"].index.start] = 0.0  # a stop: the band's gait chosen by return
+    action, _ = library.predict(obs, episode_start=np.ones(2, dtype=bool))
+    values = env.unwrapped.action_map.to_values(action[0].astype(np.float64))
+    band = np.searchsorted(library.height_edges, 1.75, side="right")
+    np.testing.assert_allclose(values, library.gaits[band, 0], atol=1e-6)
+    assert library.gaits[band, 0, 0] > 0.0  # it walks (the speed-matched table stands)
 
 
 def test_obstacle_aware_reads_only_the_obstacle_entries_of_the_observation():

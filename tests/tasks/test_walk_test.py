@@ -22,6 +22,7 @@ from policies import make_baseline
 from policies.baselines import (
     PACING_SLOW_ABOVE,
     PACING_SPEED_UP_BELOW,
+    SPEED_MATCHED_FILE,
     GaitContext,
     load_gait_library,
 )
@@ -219,7 +220,7 @@ def test_baselines_walk_within_the_action_space(env_id, spec):
 def test_fastest_gait_is_the_band_s_highest_measured_speed():
     env = gym.make(ID)
     policy = make_baseline("fastest_gait", env)
-    table = load_gait_library()
+    table = load_gait_library(SPEED_MATCHED_FILE)  # its levels: the speed-matched table
     structure = env.unwrapped.observation_structure
     for band, height in enumerate((1.6, 1.75, 1.9)):
         obs = np.zeros(env.observation_space.shape)

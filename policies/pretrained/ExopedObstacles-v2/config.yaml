@@ -61,7 +61,7 @@ env:
   n_envs: 4
   vec_env: batched
   max_episode_steps: null
-  residual: {base: obstacle_aware, scale: 0.3, step_time_scale: null}
+  residual: {base: "obstacle_aware:over=speed_matched_library", scale: 0.3, step_time_scale: null}
 normalize: {obs: true, reward: false, clip_obs: 10.0, clip_reward: 10.0}
 policy:
   net_arch:
