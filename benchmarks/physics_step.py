@@ -5,8 +5,9 @@
 Runs the checks registered in ``docs/physics_step.md`` (written before the first run): the
 baselines on the same episodes at 1 ms and at ``--dt``, the 10-metre and six-minute walk
 tests of ``speed_matched_library`` per height, and the drives (the speed-torque line, the
-current's chatter, finite states). Prints every check with both values and its verdict, and the speed of the bare
-physics at both steps. Exit code 0 whatever the verdict (it is a measurement, not a test).
+current's chatter, finite states). Prints every check with both values and its verdict, and
+the speed of the bare physics at both steps. Exit code 0 whatever the verdict (it is a
+measurement, not a test).
 """
 
 from __future__ import annotations

@@ -2,17 +2,18 @@
 
 The speed-matched table (``exoped_rl.gait_library``, the ``speed_matched_library`` baseline)
 keeps, per band of 3 heights x 3 speeds, the gait of a coarse grid that walks closest to the
-band's speed within 1.2 x the drives' rating. This one is finer (7 height bands, speed
-bands 0.025 m/s wide, a finer Ls and ts grid) and picks per band the gait with the highest return of ``Exoped-v2``'s reward for a
-command held at the band's middle speed: every gait of the grid walks one 20 s episode per
-height band (its middle height, body mass index 24, no start noise, no command), all side
-by side in a batched vector env, and the return for command ``v`` is computed from the same
-ticks: the tracking term of the tick's filtered walking speed against ``v`` plus the
-command-free terms (smoothness, effort, heat, overload, slip, fall). Lookup is by band, as
-the ``gait_library`` baseline does (``gait_library:library=<file>`` drives with it). Its first
-band is a stop (0 m/s, the command of a stop): its gait is chosen by return like the others,
-so this library never takes the speed-matched table's stand (Ls 0), which it otherwise would
-below its slowest band.
+band's speed within 1.2 x the drives' rating. This one is finer (7 height bands, speed bands
+0.025 m/s wide, a finer Ls and ts grid) and picks per band the gait with the highest return
+of ``Exoped-v2``'s reward for a command held at the band's middle speed: every gait of the
+grid walks one 20 s episode per height band (its middle height, body mass index 24, no start
+noise, no command), all side by side in a batched vector env, and the return for command
+``v`` is computed from the same ticks: the tracking term of the tick's filtered walking
+speed against ``v`` plus the command-free terms (smoothness, effort, heat, overload, slip,
+fall). Lookup is by band, as the ``gait_library`` baseline does
+(``gait_library:library=<file>`` drives with it). Its first band is a stop (0 m/s, the
+command of a stop): its gait is chosen by return like the others, so this library never
+takes the speed-matched table's stand (Ls 0), which it otherwise would below its slowest
+band.
 
     python -m exoped_rl.fine_library --out policies/data/gait_library.json
 """
