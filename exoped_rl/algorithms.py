@@ -34,7 +34,7 @@ from exoped_rl.vec_env import ExopedVecEnv
 #: each learner's SB3 class, from the config's one table
 ALGORITHMS: dict[str, type[BaseAlgorithm]] = {a: algorithm_class(a) for a in get_args(Algorithm)}
 #: learners that run their own paired episodes on the tick interface (``exoped_rl.search``)
-SEARCH_ALGORITHMS = ("ars",)
+SEARCH_ALGORITHMS = ("ars", "cmaes")
 ACTIVATIONS = {
     "tanh": torch.nn.Tanh,
     "relu": torch.nn.ReLU,

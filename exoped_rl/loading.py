@@ -36,6 +36,7 @@ from policies import is_baseline, make_baseline
 #: keys of an SB3 model file's data that tell its algorithm: all of a row's keys, first match
 ALGORITHM_KEYS = (
     (("n_directions", "noise_std"), "ars"),
+    (("popsize", "sigma0", "es"), "cmaes"),
     (("top_quantiles_to_drop_per_net",), "tqc"),
     (("policy_delay", "target_entropy"), "crossq"),
     (("policy_delay",), "td3"),
@@ -122,7 +123,7 @@ def detect_algorithm(model_path: Path) -> str:
         if all(key in data for key in keys):
             return algo
     raise EvaluationError(
-        f"{model_path}: cannot tell the algorithm (not PPO, SAC, TD3, TQC, CrossQ or ARS)"
+        f"{model_path}: cannot tell the algorithm (not PPO, SAC, TD3, TQC, CrossQ, ARS or CMA-ES)"
     )
 
 

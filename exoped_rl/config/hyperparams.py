@@ -41,7 +41,7 @@ from exoped_rl.config.validation import (
 if TYPE_CHECKING:
     from stable_baselines3.common.base_class import BaseAlgorithm
 
-Algorithm = Literal["ppo", "sac", "td3", "tqc", "crossq", "ars"]
+Algorithm = Literal["ppo", "sac", "td3", "tqc", "crossq", "ars", "cmaes"]
 
 
 def algorithm_class(algo: str) -> type[BaseAlgorithm]:
@@ -49,10 +49,10 @@ def algorithm_class(algo: str) -> type[BaseAlgorithm]:
     from sb3_contrib import TQC, CrossQ
     from stable_baselines3 import PPO, SAC, TD3
 
-    from exoped_rl.search import PairedARS
+    from exoped_rl.search import PairedARS, PairedCMAES
 
-    classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "tqc": TQC, "crossq": CrossQ, "ars": PairedARS}
-    return classes[algo]
+    classes = {"ppo": PPO, "sac": SAC, "td3": TD3, "tqc": TQC, "crossq": CrossQ}
+    return {**classes, "ars": PairedARS, "cmaes": PairedCMAES}[algo]
 
 
 @functools.cache
@@ -159,7 +159,12 @@ _TD3 = {
     "target_policy_noise": _float_in(0.0),
     "target_noise_clip": _float_in(0.0),
 }
-_TARGET_NETS = ("tau", "target_update_interval")  # CrossQ has no target networks
+_TARGET_NETS = ("tau", "target_update_interval")
+_SEARCH = {
+    "episodes": _at_least(1),
+    "obs_clip": _POSITIVE,
+    "features": list[Str] | None,
+}  # CrossQ has no target networks
 #: Type and range of the arguments we know, by algorithm (the rest: by their annotation).
 TYPES: dict[str, dict[str, Any]] = {
     "ppo": {**_SHARED, **_PPO},
@@ -172,15 +177,15 @@ TYPES: dict[str, dict[str, Any]] = {
         **{k: v for k, v in {**_SHARED, **_OFF_POLICY, **_SAC}.items() if k not in _TARGET_NETS},
         "policy_delay": _at_least(1),
     },
-    # exoped_rl.search: augmented random search on paired episodes
+    # exoped_rl.search: augmented random search and CMA-ES on paired episodes
     "ars": {
         "learning_rate": _RATE,
         "n_directions": _at_least(1),
         "n_top": _at_least(1) | None,
         "noise_std": _float_in(0.0, 1.0, low_open=True),
-        "episodes": _at_least(1),
-        "obs_clip": _POSITIVE,
+        **_SEARCH,
     },
+    "cmaes": {"popsize": _at_least(2), "sigma0": _float_in(0.0, 2.0, low_open=True), **_SEARCH},
 }
 _SCALARS: dict[Any, Any] = {int: Int, float: Float, bool: Bool, str: Str}
 

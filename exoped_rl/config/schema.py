@@ -99,11 +99,13 @@ POLICY_KEYS = {  # PolicyConfig fields each algorithm accepts (besides the netwo
     "tqc": {"log_std_init", "n_critics"},
     "crossq": {"log_std_init", "n_critics"},
     "ars": set(),
+    "cmaes": set(),
 }
 _NET_ARCH_KEYS = {
     "ppo": {"pi", "vf"},
     **{algo: {"pi", "qf"} for algo in ("sac", "td3", "tqc", "crossq")},
     "ars": set(),
+    "cmaes": set(),
 }
 
 
@@ -171,35 +173,42 @@ class Config(Section):
                     f"hyperparams.batch_size ({hp.batch_size}) must be <= hyperparams.n_steps "
                     f"* env.n_envs ({hp.n_steps} * {self.env.n_envs} = {rollout})"
                 )
-        if self.algo == "ars":
+        if self.algo in ("ars", "cmaes"):
             self._fits_the_paired_search()
         return self
 
     def _fits_the_paired_search(self) -> None:
-        """The paired search (``exoped_rl.search``): one batched env of every candidate's
-        episodes, a residual decided per stride, its observation statistics its own."""
-        hp = self.hyperparams
-        needed = 2 * hp.n_directions * hp.episodes
+        """The paired searches (``exoped_rl.search``): one batched env of every candidate's
+        episodes, a residual decided per stride, their observation statistics their own."""
+        hp, algo = self.hyperparams, self.algo
+        if algo == "ars":
+            candidates, text = (
+                2 * hp.n_directions,
+                f"2 * hyperparams.n_directions ({hp.n_directions})",
+            )
+            if hp.n_top is not None and hp.n_top > hp.n_directions:
+                raise ConfigError(
+                    f"hyperparams.n_top must be <= hyperparams.n_directions ({hp.n_directions}), "
+                    f"got {hp.n_top}"
+                )
+        else:
+            candidates, text = hp.popsize, f"hyperparams.popsize ({hp.popsize})"
+        needed = candidates * hp.episodes
         if self.env.n_envs != needed:
             raise ConfigError(
-                f"env.n_envs must be 2 * hyperparams.n_directions * hyperparams.episodes "
-                f"(2 * {hp.n_directions} * {hp.episodes} = {needed}) for ars, got {self.env.n_envs}"
-            )
-        if hp.n_top is not None and hp.n_top > hp.n_directions:
-            raise ConfigError(
-                f"hyperparams.n_top must be <= hyperparams.n_directions ({hp.n_directions}), "
-                f"got {hp.n_top}"
+                f"env.n_envs must be {text} * hyperparams.episodes ({hp.episodes}) = {needed} "
+                f"for {algo}, got {self.env.n_envs}"
             )
         if self.env.vec_env != "batched":
-            raise ConfigError(f"env.vec_env must be 'batched' for ars, got {self.env.vec_env!r}")
+            raise ConfigError(f"env.vec_env must be 'batched' for {algo}, got {self.env.vec_env!r}")
         if self.env.kwargs.get("decision") != "stride":
             raise ConfigError(
-                "env.kwargs.decision must be 'stride' for ars (it decides once per stride)"
+                f"env.kwargs.decision must be 'stride' for {algo} (it decides once per stride)"
             )
         if self.normalize.enabled:
             raise ConfigError(
-                "normalize must be disabled for ars (normalize.obs: false, normalize.reward: "
+                f"normalize must be disabled for {algo} (normalize.obs: false, normalize.reward: "
                 "false): its policy keeps its own observation statistics"
             )
         if self.env.residual is None:
-            raise ConfigError("env.residual must name the baseline that ars corrects")
+            raise ConfigError(f"env.residual must name the baseline that {algo} corrects")

@@ -8,7 +8,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from exoped_rl.algorithms import make_vec_env
 from exoped_rl.config import config_from_dict
 from exoped_rl.config.validation import ConfigError
-from exoped_rl.search import PairedARS, ars_step, exoped_vec_env, paired_returns
+from exoped_rl.search import PairedARS, PairedCMAES, ars_step, exoped_vec_env, paired_returns
 from exoped_rl.training import TrainingInterrupted, resume, train
 from exoped_rl.vec_env import ExopedVecEnv
 from policies import make_baseline
@@ -16,9 +16,12 @@ from policies import make_baseline
 TICKS = 150  # episodes of 3 s: a few strides each
 
 
-def _config(n_directions=1, episodes=2, **overrides):
+def _config(n_directions=1, episodes=2, algo="ars", **overrides):
+    hyperparams = {"n_directions": n_directions, "episodes": episodes, "noise_std": 0.3}
+    if algo == "cmaes":  # a population of the same size
+        hyperparams = {"popsize": 2 * n_directions, "episodes": episodes, "sigma0": 0.3}
     data = {
-        "algo": "ars",
+        "algo": algo,
         "total_timesteps": 4 * 2 * n_directions * episodes * TICKS,
         "seed": 3,
         "env": {
@@ -29,7 +32,7 @@ def _config(n_directions=1, episodes=2, **overrides):
             "residual": {"base": "gait_library", "scale": 0.3},
         },
         "normalize": {"obs": False, "reward": False},
-        "hyperparams": {"n_directions": n_directions, "episodes": episodes, "noise_std": 0.3},
+        "hyperparams": hyperparams,
         "train": {"eval_freq": 0, "checkpoint_freq": 10**6, "progress_bar": False, "verbose": 0},
     }
     data.update(overrides)
@@ -128,6 +131,21 @@ def test_configs_of_the_paired_search_name_what_does_not_fit():
         _config(normalize={})
     with pytest.raises(ConfigError, match="hyperparams.n_top must be <="):
         _config(hyperparams={"n_directions": 1, "episodes": 2, "n_top": 2})
+    with pytest.raises(ConfigError, match=r"hyperparams.popsize \(2\) \* hyperparams.episodes"):
+        _config(algo="cmaes", env={"n_envs": 5, "kwargs": {"decision": "stride"}, "residual": {}})
+
+
+def test_features_choose_the_policy_s_columns_and_unknown_ones_are_named():
+    config = _config(n_directions=1, episodes=2)
+    venv = make_vec_env(config, seed=0)
+    model = PairedARS(
+        "MlpPolicy", venv, n_directions=1, episodes=2, features=["speed_command", "pilot_height"]
+    )
+    structure = exoped_vec_env(venv).venv.observation_structure
+    expected = [structure["speed_command"].index.start, structure["pilot_height"].index.start]
+    assert model.policy.columns == expected and model.policy.weights.shape == (3, 2)
+    with pytest.raises(ValueError, match=r"features \['no_such'\] are not observed"):
+        PairedARS("MlpPolicy", venv, n_directions=1, episodes=2, features=["no_such"])
 
 
 class _StopAt(BaseCallback):
@@ -144,16 +162,18 @@ class _StopAt(BaseCallback):
 
 
 @pytest.mark.slow
-def test_a_run_killed_mid_generation_resumes_to_the_unkilled_result(tmp_path):
-    config = _config(n_directions=1, episodes=2)
+@pytest.mark.parametrize("algo", ["ars", "cmaes"])
+def test_a_run_killed_mid_generation_resumes_to_the_unkilled_result(tmp_path, algo):
+    config = _config(n_directions=1, episodes=2, algo=algo)
+    cls = {"ars": PairedARS, "cmaes": PairedCMAES}[algo]
     whole = train(config, tmp_path / "whole", command=["test"])
     generation = 2 * 2 * TICKS  # env steps of one generation (no episode ends early)
     with pytest.raises(TrainingInterrupted):
         train(config, tmp_path / "killed", command=["test"], callbacks=[_StopAt(generation + 99)])
     (killed,) = (tmp_path / "killed").iterdir()
     resumed = resume(killed, command=["test"])
-    a = PairedARS.load(whole.run_dir / "final_model.zip", device="cpu")
-    b = PairedARS.load(resumed.run_dir / "final_model.zip", device="cpu")
+    a = cls.load(whole.run_dir / "final_model.zip", device="cpu")
+    b = cls.load(resumed.run_dir / "final_model.zip", device="cpu")
     assert a.generation == b.generation >= 3
     assert np.array_equal(a.policy.flat(), b.policy.flat())
     assert np.array_equal(a.policy.obs_mean.numpy(), b.policy.obs_mean.numpy())
