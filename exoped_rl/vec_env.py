@@ -66,6 +66,8 @@ class ExopedVecEnv(VecEnv):
             **kwargs,
         )
         self.env_id = env_id
+        self.env_kwargs = kwargs  # the single env's kwargs (a search builds its own envs)
+        self.max_episode_steps = max_episode_steps
         self.render_mode = render_mode
         super().__init__(
             num_envs, self.venv.single_observation_space, self.venv.single_action_space

@@ -164,6 +164,8 @@ _SEARCH = {
     "episodes": _at_least(1),
     "obs_clip": _POSITIVE,
     "features": list[Str] | None,
+    "init": Literal["zero", "search"],
+    "init_episodes": _at_least(1),
 }  # CrossQ has no target networks
 #: Type and range of the arguments we know, by algorithm (the rest: by their annotation).
 TYPES: dict[str, dict[str, Any]] = {

@@ -71,6 +71,8 @@ class PairedSearch(BaseAlgorithm):
         episodes: int,
         obs_clip: float,
         features: Sequence[str] | None,
+        init: str,
+        init_episodes: int,
         policy_kwargs: dict[str, Any] | None,
         tensorboard_log: str | None,
         seed: int | None,
@@ -91,6 +93,10 @@ class PairedSearch(BaseAlgorithm):
         )
         self.episodes, self.obs_clip = int(episodes), float(obs_clip)
         self.features = None if features is None else [str(f) for f in features]
+        if init not in ("zero", "search"):
+            raise ValueError(f"init must be 'zero' or 'search', got {init!r}")
+        self.init, self.init_episodes = init, int(init_episodes)
+        self.initialised = init == "zero"
         self.generation = 0
         self.generation_start_timesteps = 0
 
@@ -181,6 +187,41 @@ class PairedSearch(BaseAlgorithm):
         self.logger.dump(step=self.num_timesteps)
         return True
 
+    def _initialise_from_search(self) -> None:
+        """``init: search``: the policy fitted to the hindsight search on training episodes
+        (``exoped_rl.search.from_search``), before the first generation; its time counts in
+        the run's wall-clock."""
+        from exoped_rl.search.from_search import fit_to_search
+
+        batch = exoped_vec_env(self.env)
+        residual = getattr(self.env, "base_spec", None)
+        if residual is None:
+            raise ValueError("init: search needs a residual run (env.residual)")
+        scale = np.asarray(self.env.scale)
+        if not np.all(scale == scale[0]):
+            raise ValueError("init: search needs one residual scale (no step_time_scale)")
+        seeds = np.random.default_rng([int(self.seed or 0), 1 << 30]).integers(
+            0, TRAINING_SEEDS, self.init_episodes
+        )
+        started = time.perf_counter()
+        found = fit_to_search(
+            self.policy,
+            batch.env_id,
+            batch.env_kwargs,
+            residual,
+            float(scale[0]),
+            seeds.tolist(),
+            max_episode_steps=batch.max_episode_steps,
+        )
+        self._restart_search()
+        self.initialised = True
+        self.logger.record("init/seconds", time.perf_counter() - started)
+        for key, value in found.items():
+            self.logger.record(f"init/{key}", value)
+
+    def _restart_search(self) -> None:
+        """The search's own state after the policy was set from outside (CMA-ES: its mean)."""
+
     def learn(
         self,
         total_timesteps: int,
@@ -196,6 +237,8 @@ class PairedSearch(BaseAlgorithm):
             total_timesteps, callback, reset_num_timesteps, tb_log_name, progress_bar
         )
         callback.on_training_start(locals(), globals())
+        if not self.initialised:
+            self._initialise_from_search()
         while self.num_timesteps < total:
             self._update_current_progress_remaining(self.num_timesteps, total)
             if not self._generation(callback):
@@ -217,6 +260,9 @@ class PairedARS(PairedSearch):
         obs_clip: normalised observations are clipped to +- this.
         features: the observation entries the policy reads (default all), e.g.
             ``[speed_command, walking_speed, pilot_height, pilot_mass]``.
+        init: ``zero`` (the base exactly) or ``search``: first fit the policy to the
+            hindsight search's choices on ``init_episodes`` training episodes
+            (``exoped_rl.search.from_search``; learning from search).
     """
 
     def __init__(
@@ -230,6 +276,8 @@ class PairedARS(PairedSearch):
         episodes: int = 4,
         obs_clip: float = 5.0,
         features: list[str] | None = None,
+        init: str = "zero",
+        init_episodes: int = 8,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
         seed: int | None = None,
@@ -238,7 +286,7 @@ class PairedARS(PairedSearch):
         _init_setup_model: bool = True,
     ) -> None:
         super().__init__(
-            policy, env, learning_rate, episodes, obs_clip, features,
+            policy, env, learning_rate, episodes, obs_clip, features, init, init_episodes,
             policy_kwargs, tensorboard_log, seed, verbose, device,
         )  # fmt: skip
         self.n_directions = int(n_directions)
@@ -288,7 +336,7 @@ class PairedCMAES(PairedSearch):
     Args (the config's ``hyperparams``):
         popsize: candidates per generation (lambda).
         sigma0: the initial step size in parameter units.
-        episodes, obs_clip, features: as for ``PairedARS``.
+        episodes, obs_clip, features, init, init_episodes: as for ``PairedARS``.
     """
 
     def __init__(
@@ -300,6 +348,8 @@ class PairedCMAES(PairedSearch):
         episodes: int = 4,
         obs_clip: float = 5.0,
         features: list[str] | None = None,
+        init: str = "zero",
+        init_episodes: int = 8,
         policy_kwargs: dict[str, Any] | None = None,
         tensorboard_log: str | None = None,
         seed: int | None = None,
@@ -308,7 +358,7 @@ class PairedCMAES(PairedSearch):
         _init_setup_model: bool = True,
     ) -> None:
         super().__init__(
-            policy, env, 0.0, episodes, obs_clip, features,
+            policy, env, 0.0, episodes, obs_clip, features, init, init_episodes,
             policy_kwargs, tensorboard_log, seed, verbose, device,
         )  # fmt: skip
         self.popsize, self.sigma0 = int(popsize), float(sigma0)
@@ -324,17 +374,21 @@ class PairedCMAES(PairedSearch):
     def _setup_model(self) -> None:
         super()._setup_model()
         if self.es is None:
-            import cma
+            self._restart_search()
 
-            options = {
-                "popsize": self.popsize,
-                "randn": _Normal(),
-                "seed": np.nan,  # no global numpy seeding: randn draws every sample
-                "verbose": -9,
-                "verb_log": 0,
-                "verb_disp": 0,
-            }
-            self.es = cma.CMAEvolutionStrategy(self.policy.flat(), self.sigma0, options)
+    def _restart_search(self) -> None:
+        """A new search distribution around the policy's parameters."""
+        import cma
+
+        options = {
+            "popsize": self.popsize,
+            "randn": _Normal(),
+            "seed": np.nan,  # no global numpy seeding: randn draws every sample
+            "verbose": -9,
+            "verb_log": 0,
+            "verb_disp": 0,
+        }
+        self.es = cma.CMAEvolutionStrategy(self.policy.flat(), self.sigma0, options)
 
     def _draw(self, rng: np.random.Generator) -> np.ndarray:
         # ask on a copy: ``es`` (what a checkpoint saves) stays as the generation found it,

@@ -87,10 +87,13 @@ class LinearResidualPolicy(BasePolicy):
 
     def normalise(self, obs: np.ndarray) -> np.ndarray:
         """Observations (n, n_obs) as the policy's normalised, clipped inputs (n, d)."""
+        return self.normalise_features(self.features(obs))
+
+    def normalise_features(self, x: np.ndarray) -> np.ndarray:
+        """Feature rows (n, d) normalised by the statistics and clipped."""
         mean = self.obs_mean.numpy()
         scale = np.sqrt(np.maximum(self.obs_var.numpy(), _VAR_FLOOR))
-        x = (self.features(obs) - mean) / scale
-        return np.clip(x, -self.obs_clip, self.obs_clip)
+        return np.clip((x - mean) / scale, -self.obs_clip, self.obs_clip)
 
     def update_statistics(self, total: np.ndarray, squares: np.ndarray, count: float) -> None:
         """Merge the sums of ``count`` feature rows (Chan et al.'s parallel variance)."""

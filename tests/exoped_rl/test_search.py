@@ -209,3 +209,28 @@ def test_a_trained_run_evaluates_as_its_candidate_walked(tmp_path):
     # the same ticks; SB3's VecEnv hands rewards over as float32 (relative rounding 6e-8 a
     # tick, 150 ticks of rewards below 10): within 1e-4 of each other, not bit for bit
     assert walked == pytest.approx(returns[0].tolist(), abs=1e-4, rel=0)
+
+
+def test_the_labels_replay_the_hindsight_search_s_best_episode():
+    from exoped_rl.ceiling import hindsight_search
+    from exoped_rl.search.from_search import stride_labels
+
+    kwargs = {"max_episode_ticks": TICKS}
+    found = hindsight_search(
+        "Exoped-v2", 5, population=8, iterations=2, elite=2, scale=0.3, env_kwargs=kwargs
+    )
+    obs, offsets, total = stride_labels("Exoped-v2", {}, "gait_library", 5, found.best_offsets,
+                                        0.3, TICKS)  # fmt: skip
+    assert total == found.best_return  # the same strides, offsets and episode
+    assert len(obs) == len(offsets) >= 2
+    np.testing.assert_array_equal(offsets, found.best_offsets[: len(offsets)])
+
+
+@pytest.mark.slow
+def test_learning_from_search_fits_the_policy_before_the_first_generation(tmp_path):
+    config = _config(n_directions=1, episodes=2, total_timesteps=1)
+    model = _model(config)
+    model.init, model.init_episodes, model.initialised = "search", 1, False
+    model.learn(1)  # the fit, then one generation
+    assert model.generation == 1 and model.initialised
+    assert not np.array_equal(model.policy.flat(), np.zeros(model.policy.n_params))
