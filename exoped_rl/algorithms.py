@@ -159,7 +159,7 @@ def algorithm_kwargs(config: Config, n_actions: int) -> dict[str, Any]:
 def build_model(config: Config, venv: VecEnv, tensorboard: Path | None) -> BaseAlgorithm:
     """A fresh model of ``config.algo`` on ``venv``; for a residual run its deterministic
     action starts at zero (``zero_action_output``): step 0 is its base, exactly."""
-    model = ALGORITHMS[config.algo](
+    model = learner_class(config)(
         "MlpPolicy",
         venv,
         seed=config.seed,
@@ -170,7 +170,43 @@ def build_model(config: Config, venv: VecEnv, tensorboard: Path | None) -> BaseA
     )
     if config.env.residual is not None and config.algo not in SEARCH_ALGORITHMS:
         zero_action_output(model)  # a search's policy starts at zero weights and bias
-    return model
+    return with_warm_start(model, config, initial=True)
+
+
+def needs_warm_start(config: Config) -> bool:
+    """Whether ``config`` asks for an off-policy start repair (``exoped_rl.warm_start``)."""
+    hp = config.hyperparams
+    return config.algo in ("sac", "td3", "tqc", "crossq") and (
+        hp.warmup != "uniform" or hp.actor_delay > 0 or hp.initial_std is not None
+    )
+
+
+def learner_class(config: Config) -> type[BaseAlgorithm]:
+    """The class a run of ``config`` is built and loaded as."""
+    cls = ALGORITHMS[config.algo]
+    if needs_warm_start(config):
+        from exoped_rl.warm_start import warm_class
+
+        return warm_class(cls)
+    return cls
+
+
+def with_warm_start(model: BaseAlgorithm, config: Config, initial: bool) -> BaseAlgorithm:
+    """``model`` with the off-policy start repairs of ``config.hyperparams`` set;
+    ``initial``: also the actor's initial std (a new model, not a loaded checkpoint)."""
+    if not needs_warm_start(config):
+        return model
+    from exoped_rl.warm_start import warm_start
+
+    hp = config.hyperparams
+    return warm_start(
+        model,
+        warmup=hp.warmup,
+        warmup_std=hp.warmup_std,
+        initial_std=hp.initial_std if initial else None,
+        actor_delay=hp.actor_delay,
+        seed=config.seed,
+    )
 
 
 def zero_action_output(model: BaseAlgorithm) -> None:

@@ -44,7 +44,13 @@ from stable_baselines3.common.callbacks import BaseCallback, CallbackList
 from stable_baselines3.common.off_policy_algorithm import OffPolicyAlgorithm
 from stable_baselines3.common.vec_env import SubprocVecEnv, VecEnv, VecNormalize
 
-from exoped_rl.algorithms import ALGORITHMS, build_model, make_vec_env, normalized
+from exoped_rl.algorithms import (
+    build_model,
+    learner_class,
+    make_vec_env,
+    normalized,
+    with_warm_start,
+)
 from exoped_rl.callbacks import (
     Checkpoints,
     SaveBestStatistics,
@@ -240,7 +246,7 @@ def _load_checkpoint(config: Config, paths: RunPaths, checkpoint: Path, step: in
             venv = VecNormalize.load(str(stats), venv)
             venv.training = True
             venv.norm_reward = config.normalize.reward
-        model = ALGORITHMS[config.algo].load(
+        model = learner_class(config).load(
             checkpoint / "model.zip",
             env=venv,
             device=config.train.device,
@@ -254,7 +260,7 @@ def _load_checkpoint(config: Config, paths: RunPaths, checkpoint: Path, step: in
         _close(venv)
         raise
     model.set_random_seed(config.seed + step)
-    return model
+    return with_warm_start(model, config, initial=False)
 
 
 def _learn(

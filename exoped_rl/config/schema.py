@@ -175,6 +175,15 @@ class Config(Section):
                 )
         if self.algo in ("ars", "cmaes"):
             self._fits_the_paired_search()
+        warm = {"warmup": "uniform", "warmup_std": 0.05, "initial_std": None, "actor_delay": 0}
+        changed = [k for k, default in warm.items() if getattr(hp, k) != default]
+        if changed and self.algo not in ("sac", "td3", "tqc", "crossq"):
+            raise ConfigError(
+                f"hyperparams.{changed[0]} applies to the off-policy learners (sac, td3, tqc, "
+                f"crossq), not {self.algo}"
+            )
+        if hp.initial_std is not None and self.algo == "td3":
+            raise ConfigError("hyperparams.initial_std does not apply to td3 (no actor std)")
         return self
 
     def _fits_the_paired_search(self) -> None:
