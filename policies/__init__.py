@@ -19,6 +19,9 @@ Registry: a name -> a factory ``(context: GaitContext, **params) -> BaselinePoli
   commanded speed (dynamic similarity).
 - ``fastest_gait``: the speed-matched table's fastest gait of the pilot's height band, held
   per stride (``ExopedWalkTest-v1``'s distance walk; no speed command needed).
+- ``distance_gait``: per height band the constant gait that walked farthest in a
+  six-minute walk test without a fall (``policies/data/distance_gait.json``, built by
+  ``python -m exoped_rl.walk_library``), held per stride.
 - ``thermal_pacing``: ``fastest_gait`` that steps down to the band's slower gaits when the
   hottest winding passes ``slow_above`` (90 deg C) and back up below ``speed_up_below``
   (80 deg C), at stride starts.
@@ -36,6 +39,7 @@ from typing import Any
 
 from policies.baselines import (
     DEFAULT_CONSTANT_GAIT,
+    DISTANCE_FILE,
     SPEED_MATCHED_FILE,
     BaselinePolicy,
     ConstantGait,
@@ -60,6 +64,7 @@ BASELINES: dict[str, Factory] = {
     "gait_library": GaitLibrary,
     "speed_matched_library": functools.partial(GaitLibrary, library=str(SPEED_MATCHED_FILE)),
     "fastest_gait": FastestGait,
+    "distance_gait": functools.partial(FastestGait, library=str(DISTANCE_FILE)),
     "thermal_pacing": ThermalPacing,
 }
 

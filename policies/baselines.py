@@ -381,6 +381,9 @@ LIBRARY_FILE = _DATA / "gait_library.json"
 #: rating (``exoped_rl.gait_library``): the ``speed_matched_library`` baseline, and the
 #: levels of ``fastest_gait`` and ``thermal_pacing``
 SPEED_MATCHED_FILE = _DATA / "speed_matched_library.json"
+#: per height band, the constant gait of the farthest six-minute walk test
+#: (``exoped_rl.walk_library``): the ``distance_gait`` baseline
+DISTANCE_FILE = _DATA / "distance_gait.json"
 
 
 class GaitTable(NamedTuple):

@@ -76,6 +76,7 @@ def test_registry_names():
         "gait_library",
         "speed_matched_library",
         "fastest_gait",
+        "distance_gait",
         "thermal_pacing",
     }
 

@@ -20,6 +20,7 @@ from exoped_env.sim.tick import CONTROL_DT
 from exoped_env.tasks.walk_test import WalkTestSettings
 from policies import make_baseline
 from policies.baselines import (
+    DISTANCE_FILE,
     PACING_SLOW_ABOVE,
     PACING_SPEED_UP_BELOW,
     SPEED_MATCHED_FILE,
@@ -289,3 +290,21 @@ def test_thermal_pacing_checks_its_thresholds():
         make_baseline("thermal_pacing:slow_above=80,speed_up_below=85", env)
     with pytest.raises(ValueError, match="slow_above"):
         make_baseline("thermal_pacing:slow_above=130", env)
+
+
+def test_distance_gait_walks_its_table_s_gait_of_each_height_band():
+    env = gym.make(ID)
+    policy = make_baseline("distance_gait", env)
+    table = load_gait_library(DISTANCE_FILE)
+    assert table.gaits.shape[1] == 1  # one gait per height band
+    structure = env.unwrapped.observation_structure
+    for band, height in enumerate(
+        0.5 * (np.r_[1.55, table.height_edges] + np.r_[table.height_edges, 1.95])
+    ):
+        obs = np.zeros(env.observation_space.shape)
+        obs[structure["pilot_height"].index.start] = height / structure["pilot_height"].scale[0]
+        policy.reset()
+        action, _ = policy.predict(obs)
+        values = env.unwrapped.action_map.to_values(action.astype(np.float64))
+        values[0] *= step_length_scale(height)
+        np.testing.assert_allclose(values, table.gaits[band, 0], atol=FLOAT32_VALUE)
