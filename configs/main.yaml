@@ -1,16 +1,17 @@
-# The main job: train the setup the study chose for the default task (Exoped-v2: a patient
-# and a speed command per episode): PPO deciding once per stride (configs/study3/
-# ppo_stride.yaml), on a short budget in the batched env; evaluate it against the baselines
-# on held-out episodes (the tick interface, asked once per stride) and write the report
-# (table, interquartile means, curves, plots, videos).
+# The main job: train the setup study 4 chose for the default task (Exoped-v2: a patient and a
+# speed command per episode): CMA-ES on paired episodes over a linear residual on the gait
+# library, decided once per stride (configs/study4/cmaes_context.yaml), on a short budget in
+# the batched env (MuJoCo's batch on every core this process may use); evaluate it against
+# the baselines on held-out episodes (the tick interface, asked once per stride) and write the
+# report (table, interquartile means, curves, plots, videos).
 #   python scripts/main_job.py --config configs/main.yaml
 train:
-  config: study3/ppo_stride.yaml     # relative to this file
+  config: study4/cmaes_context.yaml  # relative to this file
   overrides:
-    total_timesteps: 8192            # strides: 8 rollouts of 16 envs x 64 strides
-    train.time_limit: null           # the step budget ends it, not the clock
-    train.checkpoint_freq: 4096
-    train.eval_freq: 4096
+    total_timesteps: 2048000         # env ticks: 32 generations of 16 candidates x 4 episodes
+    train.time_limit: null           # the tick budget ends it, not the clock
+    train.checkpoint_freq: 256000
+    train.eval_freq: 256000
     train.eval_episodes: 10
 evaluate:
   env: null                          # the training env

@@ -12,7 +12,7 @@ Candidate 0 of the first population is the zero offset, i.e. the base itself.
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from typing import Any, NamedTuple
 
 import gymnasium as gym
@@ -35,10 +35,17 @@ class SearchResult(NamedTuple):
 
 
 def episode_returns(
-    venv: Any, base: Any, offsets: np.ndarray, seed: int, scale: float
+    venv: Any,
+    base: Any,
+    offsets: np.ndarray,
+    seed: int,
+    scale: float,
+    on_stride: Callable[[np.ndarray, np.ndarray, np.ndarray], None] | None = None,
 ) -> np.ndarray:
     """The return of each env's episode from ``reset(seed)`` with its row of ``offsets``
-    (N, strides, 3) on ``base``'s actions, stride by stride (the last offset held)."""
+    (N, strides, 3) on ``base``'s actions, stride by stride (the last offset held).
+    ``on_stride(obs, offset, live)``, when given, sees each stride's first observation, the
+    offset about to be applied (N, 3) and which envs are still walking."""
     n, strides = offsets.shape[:2]
     obs, _ = venv.reset(seed=[int(seed)] * n)
     total = np.zeros(n)
@@ -46,11 +53,12 @@ def episode_returns(
     start = np.ones(n, dtype=bool)
     k = 0
     while live.any():
+        offset = offsets[:, min(k, strides - 1)]
+        if on_stride is not None:
+            on_stride(obs, offset, live)
         action, _ = base.predict(obs, episode_start=start)
         start = np.zeros(n, dtype=bool)
-        obs, reward, terminated, truncated, _ = venv.step(
-            compose(action, offsets[:, min(k, strides - 1)], scale)
-        )
+        obs, reward, terminated, truncated, _ = venv.step(compose(action, offset, scale))
         total[live] += reward[live]
         live &= ~(terminated | truncated)
         k += 1

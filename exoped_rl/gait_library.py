@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from exoped_env.envs.vector import ExopedVectorEnv
-from exoped_rl.episodes import measure
+from exoped_rl.episodes import EpisodeResult, measure
 
 HEIGHT_BANDS = ((1.55, 1.68), (1.68, 1.81), (1.81, 1.95))  # m
 SPEED_BANDS = ((0.05, 0.15), (0.15, 0.25), (0.25, 0.35))  # m/s; below the first: stand
@@ -50,6 +50,15 @@ def holding(venv: ExopedVectorEnv, gaits: np.ndarray) -> np.ndarray:
     return np.clip(venv.action_map.to_action(gaits, venv.core.step_length_scale), -1.0, 1.0)
 
 
+def walk_held(
+    venv: ExopedVectorEnv, gaits: np.ndarray, seeds: Sequence[int], max_ticks: int | None = None
+) -> list[EpisodeResult]:
+    """Env ``i`` of ``venv`` walking row ``i`` of ``gaits`` ``(Ls, Hs, ts)`` held constant from
+    ``reset(seeds[i])``, measured (``exoped_rl.episodes.measure``)."""
+    actions = holding(venv, np.asarray(gaits, dtype=np.float64))
+    return measure(venv, lambda obs, starts: actions, [int(s) for s in seeds], max_ticks)
+
+
 def evaluate_grid(
     height: float, gaits: Sequence[tuple[float, float, float]], ticks: int = 1000, seed: int = 0
 ) -> list[dict[str, float]]:
@@ -57,8 +66,7 @@ def evaluate_grid(
     one batch (``fell``: ended early; what a gait that fell measured stops with its fall)."""
     n = len(gaits)
     venv = level_ground(height, n)
-    actions = holding(venv, np.array(gaits, dtype=np.float64))
-    results = measure(venv, lambda obs, starts: actions, [seed + i for i in range(n)], ticks)
+    results = walk_held(venv, np.array(gaits, dtype=np.float64), range(seed, seed + n), ticks)
     venv.close()
     return [
         {

@@ -24,9 +24,8 @@ from typing import Any
 import numpy as np
 
 from exoped_env.envs.vector import ExopedWalkTestVectorEnv
-from exoped_rl.episodes import measure
 from exoped_rl.fine_library import HEIGHT_EDGES
-from exoped_rl.gait_library import BMI, holding
+from exoped_rl.gait_library import BMI, walk_held
 
 STEP_LENGTHS = (0.7, 0.8, 0.9)  # m, for a 1.75 m pilot (scaled with height)
 CLEARANCES = (0.06, 0.1)  # m
@@ -46,8 +45,7 @@ def walk_distances(height: float, gaits: Sequence[tuple[float, float, float]]) -
     try:
         values = np.array(gaits, dtype=np.float64)
         values[:, 0] *= float(venv.core.step_length_scale[0])
-        actions = holding(venv, values)
-        results = measure(venv, lambda obs, starts: actions, [0] * len(gaits))
+        results = walk_held(venv, values, [0] * len(gaits))
         duration = float(venv.test_duration)
     finally:
         venv.close()

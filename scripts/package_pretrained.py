@@ -1,10 +1,10 @@
 """Ship the learning study's pretrained policy of each task into ``policies/pretrained/``.
 
-    python scripts/package_pretrained.py --runs docs/study3/runs/<env id> [--study REPORT]
+    python scripts/package_pretrained.py --runs docs/study4/runs [--study REPORT]
 
 Per env id, the run whose best validation return (``best.json``) is the highest (the rule of
 ``docs/learning_protocol.md``); its selected model, normalisation statistics and config go to
-``policies/pretrained/<env id>/`` with ``provenance.json`` (run, seed, step, validation
+``policies/pretrained/<env id>/`` with ``provenance.json`` (the runs' folder, run, step, validation
 return, the code's commit and package versions, and the run's test numbers when the study's
 ``study.json`` is given). ``evaluate.py pretrained:<env id> ...`` then loads it.
 """
@@ -45,11 +45,16 @@ def main() -> int:
         best, run_dir = max(scored, key=lambda item: item[0]["mean_reward"])
         folder = OUT / env_id
         folder.mkdir(parents=True, exist_ok=True)
+        for stale in folder.glob("*"):
+            stale.unlink()
         shutil.copy(run_dir / "best_model.zip", folder / "model.zip")
-        shutil.copy(run_dir / "best_model_vecnormalize.pkl", folder / "model_vecnormalize.pkl")
+        stats = run_dir / "best_model_vecnormalize.pkl"  # the searches keep theirs in the model
+        if stats.is_file():
+            shutil.copy(stats, folder / "model_vecnormalize.pkl")
         shutil.copy(run_dir / "config.yaml", folder / "config.yaml")
         provenance = {
             "env_id": env_id,
+            "runs": run_dir.parent.relative_to(ROOT).as_posix(),
             "run": run_dir.name,
             "selection": "the run of highest best validation return of the study's five",
             "validation_return": best["mean_reward"],
@@ -60,7 +65,7 @@ def main() -> int:
         if env_id in tasks:
             task = tasks[env_id]
             index = [Path(r).name for r in task["runs"]].index(run_dir.name)
-            learner = task.get("learner", "PPO")
+            learner = task.get("learner", "PPO")  # the label study.json gives the runs
             returns = [e["metrics"]["return"] for e in task["episodes"][learner][index]]
             provenance["test_mean_return"] = sum(returns) / len(returns)
             provenance["test_seeds"] = test_seeds

@@ -17,8 +17,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from exoped_rl.ceiling import hindsight_search
-from exoped_rl.residual import compose
+from exoped_rl.ceiling import episode_returns, hindsight_search
 from exoped_rl.search.policy import LinearResidualPolicy
 from policies import make_baseline
 
@@ -40,21 +39,17 @@ def stride_labels(
     if max_episode_steps is not None:
         kwargs["max_episode_ticks"] = int(max_episode_steps)
     venv = gym.make_vec(env_id, num_envs=1, vectorization_mode="vector_entry_point", **kwargs)
+    seen: list[np.ndarray] = []
+    chosen: list[np.ndarray] = []
+
+    def record(obs: np.ndarray, offset: np.ndarray, live: np.ndarray) -> None:
+        seen.append(obs[0].copy())
+        chosen.append(offset[0].copy())
+
     try:
         policy = make_baseline(base, venv)
-        obs, _ = venv.reset(seed=[int(seed)])
-        seen, chosen, total = [], [], 0.0
-        start, k = np.ones(1, dtype=bool), 0
-        while True:
-            offset = offsets[min(k, len(offsets) - 1)]
-            seen.append(obs[0].copy())
-            chosen.append(offset.copy())
-            action, _ = policy.predict(obs, episode_start=start)
-            obs, reward, terminated, truncated, _ = venv.step(compose(action, offset[None], scale))
-            total += float(reward[0])
-            start, k = np.zeros(1, dtype=bool), k + 1
-            if terminated[0] or truncated[0]:
-                break
+        returns = episode_returns(venv, policy, offsets[None], seed, scale, on_stride=record)
+        total = float(returns[0])
     finally:
         venv.close()
     return np.array(seen), np.array(chosen), total

@@ -61,19 +61,20 @@ _PPO_RESIDUAL = {  # the three residual configs
         "log_std_init": -1.5,
     },
 }
-_PPO_STRIDE = {  # main: one decision per stride, gamma per stride
-    **_PPO_COMMON,
-    "learning_rate": 0.0003,
-    "n_steps": 64,
-    "batch_size": 256,
-    "gamma": 0.95,
-    "use_sde": False,
-    "sde_sample_freq": -1,
-    "policy_kwargs": {
-        "net_arch": {"pi": [128, 128], "vf": [128, 128]},
-        "activation_fn": "Tanh",
-        "log_std_init": -1.0,
-    },
+_CMAES_CONTEXT = {  # main: CMA-ES over the context residual, decided once per stride
+    "popsize": 16,
+    "sigma0": 0.05,
+    "episodes": 4,
+    "features": [
+        "speed_command",
+        "walking_speed",
+        "pilot_height",
+        "pilot_mass",
+        "torso_pitch",
+        "pelvis_velocity",
+        "winding_temperature",
+    ],
+    "policy_kwargs": {},
 }
 _OFF_POLICY = {
     "buffer_size": 300000,
@@ -134,14 +135,15 @@ _TRAIN_OFF_POLICY |= {"eval_episodes": 3, **_TRAIN}
 
 #: config file -> (algo, seed, total_timesteps, kwargs, env, normalize, train)
 EXPECTED: dict[str, tuple[str, int, int, dict, dict, dict, dict]] = {
-    "main.yaml": (  # the study's chosen setup for Exoped-v2 (configs/study3/ppo_stride.yaml)
-        "ppo",
+    "main.yaml": (  # study 4's chosen setup for Exoped-v2 (configs/study4/cmaes_context.yaml)
+        "cmaes",
         0,
-        8192,
-        _PPO_STRIDE,
-        {**_LEVEL, "differ": {"decision": "stride"}},
-        _NORMALIZE,
-        {**_TRAIN, "checkpoint_freq": 4096, "keep_checkpoints": 2, "eval_freq": 4096}
+        2048000,
+        _CMAES_CONTEXT,
+        {**_LEVEL, "n_envs": 64, "residual": ("gait_library", 0.3, None)}
+        | {"differ": {"decision": "stride"}},
+        {"obs": False, "reward": False, "clip_obs": 10.0, "clip_reward": 10.0},
+        {**_TRAIN, "checkpoint_freq": 256000, "keep_checkpoints": 2, "eval_freq": 256000}
         | {"eval_episodes": 10, "eval_at_start": True, "progress_bar": False},
     ),
     "ppo_exoped.yaml": ("ppo", 0, 1000000, _PPO_GSDE, _LEVEL, _NORMALIZE, _TRAIN_STUDY),
@@ -254,7 +256,8 @@ def _check(config, expected: tuple) -> None:
     assert len(e.kwargs) == (len(full) if env["n_kwargs"] is None else env["n_kwargs"])
     assert all(full[k] == v for k, v in e.kwargs.items() if k != "render_mode")
     assert config.normalize.model_dump() == normalize
-    assert config.hyperparams.gamma == kwargs["gamma"]  # VecNormalize's discount
+    if "gamma" in kwargs:  # VecNormalize's discount (the searches have neither)
+        assert config.hyperparams.gamma == kwargs["gamma"]
     assert _typed(config.train.model_dump()) == _typed(train)
 
 
@@ -303,7 +306,7 @@ def test_each_pretrained_policy_is_a_study_run_of_a_shipped_config(env_id):
 
     folder = ROOT / "policies" / "pretrained" / env_id
     provenance = json.loads((folder / "provenance.json").read_text())
-    run = ROOT / "docs" / "study3" / "runs" / env_id / provenance["run"]
+    run = ROOT / provenance.get("runs", f"docs/study3/runs/{env_id}") / provenance["run"]
     assert (folder / "config.yaml").read_text() == _renamed((run / "config.yaml").read_text())
     assert (folder / "model.zip").read_bytes() == (run / "best_model.zip").read_bytes()
     words = shlex.split(_renamed((run / "command.txt").read_text()))
