@@ -127,7 +127,7 @@ def _append_statistics(report: Path, results: dict[str, Any], run_dir: Path, env
         "\n## Interquartile means (rliable)\n\n"
         f"{results_table(env_id, stats, learner=learner)}\n\n"
         "One training run: the intervals resample the episodes, not training seeds; the "
-        "learning study (docs/study3.md) has five seeds per task.\n\n"
+        "learning study (docs/study4.md) has five seeds per task.\n\n"
         f"![learning curve]({curve.name})\n"
     )
     with (report / "report.md").open("a") as f:

@@ -141,6 +141,28 @@ def probability_of_improvement(scores_x: np.ndarray, scores_y: np.ndarray) -> fl
     return float(np.mean(u / (x.shape[0] * y.shape[1])))
 
 
+def improvement_interval_over_episodes(
+    scores_x: np.ndarray, scores_y: np.ndarray, reps: int = REPS, seed: int = 0
+) -> tuple[float, float]:
+    """95 % percentile interval of ``probability_of_improvement`` when the episodes are
+    resampled too: each replicate draws the episodes (the same draw for both, since the
+    episodes are paired by seed) and, within them, the runs of each policy. rliable's
+    interval for a pair of score matrices resamples runs only (its ``task_bootstrap`` does
+    not apply to pairs), which treats the test episodes as a fixed set of tasks; this one
+    treats them as a sample of the task's episodes."""
+    x, y = np.asarray(scores_x, dtype=float), np.asarray(scores_y, dtype=float)
+    rng = np.random.default_rng(seed)
+    n = x.shape[1]
+    values = np.empty(reps)
+    for i in range(reps):
+        e = rng.integers(0, n, n)
+        rx = rng.integers(0, x.shape[0], x.shape[0])
+        ry = rng.integers(0, y.shape[0], y.shape[0])
+        values[i] = probability_of_improvement(x[np.ix_(rx, e)], y[np.ix_(ry, e)])
+    low, high = np.percentile(values, [2.5, 97.5])
+    return float(low), float(high)
+
+
 def statistics(
     episodes: Mapping[str, Sequence[Sequence[EpisodeResult]]],
     learner: str = "PPO",
@@ -179,6 +201,9 @@ def statistics(
                     float(p_interval[label][0][0]),
                     float(p_interval[label][1][0]),
                 ]
+                out[label]["p_improvement_ci_episodes"] = list(
+                    improvement_interval_over_episodes(*pairs[label], reps=reps, seed=seed)
+                )
     for label, runs in episodes.items():
         flat = [r for run in runs for r in run]
         distance = sum(max(r.metrics["distance"], 0.0) for r in flat)
@@ -213,19 +238,23 @@ def episodes_of_evaluation(results: Mapping[str, Any]) -> dict[str, list[list[Ep
 def results_table(env_id: str, stats: Mapping[str, Mapping[str, Any]], learner: str = "PPO") -> str:
     """Markdown table of one task's statistics."""
     header = (
-        f"| policy | IQM return [95 % CI] | P({learner} > policy) [95 % CI] | speed error m/s | "
+        f"| policy | IQM return [95 % CI] | P({learner} > policy) [95 % CI] | "
+        "P's 95 % CI, episodes resampled too | speed error m/s | "
         "falls | trips/m | hip RMS/rated | knee RMS/rated | at limit | winding max C | "
         "arms J/stride |"
     )
-    lines = [header, "|" + "---|" * 11]
+    lines = [header, "|" + "---|" * 12]
     for label, s in stats.items():
-        p = "-"
+        p, p_episodes = "-", "-"
         if "p_improvement" in s:
             lo, hi = s["p_improvement_ci"]
             p = f"{s['p_improvement']:.2f} [{lo:.2f}, {hi:.2f}]"
+        if "p_improvement_ci_episodes" in s:
+            lo, hi = s["p_improvement_ci_episodes"]
+            p_episodes = f"[{lo:.2f}, {hi:.2f}]"
         lo, hi = s["iqm_ci"]
         lines.append(
-            f"| {label} | {s['iqm_return']:.1f} [{lo:.1f}, {hi:.1f}] | {p} | "
+            f"| {label} | {s['iqm_return']:.1f} [{lo:.1f}, {hi:.1f}] | {p} | {p_episodes} | "
             f"{s['speed_error']:.3f} | {s['falls']}/{s['episodes']} | {s['trips_per_m']:.2f} | "
             f"{s['hip_torque_ratio']:.2f} | {s['knee_torque_ratio']:.2f} | "
             f"{s['at_torque_limit']:.1%} | {s['peak_winding_max']:.0f} | "
@@ -270,7 +299,10 @@ def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path, learner: str 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    from exoped_rl.algorithms import SEARCH_ALGORITHMS  # the searches count env ticks
+
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
+    unit = "ticks"
     for run_dir in run_dirs:
         curve = read_curve(run_dir)
         if curve.size == 0:
@@ -279,7 +311,8 @@ def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path, learner: str 
         label = f"s{config.seed}"
         axes[0].plot(curve[:, 0], curve[:, 2], marker=".", label=label)
         axes[1].plot(curve[:, 1] / 60.0, curve[:, 2], marker=".", label=label)
-        unit = "strides" if config.env.kwargs.get("decision") == "stride" else "ticks"
+        per_stride = config.env.kwargs.get("decision") == "stride"
+        unit = "strides" if per_stride and config.algo not in SEARCH_ALGORITHMS else "ticks"
     axes[0].set_xlabel(f"env steps ({unit})")
     axes[1].set_xlabel("wall-clock time (min)")
     axes[0].set_ylabel("mean validation return (10 episodes)")
@@ -337,9 +370,34 @@ def run_study(
     return report
 
 
+def restate(out: Path) -> dict[str, Any]:
+    """Recompute the statistics, tables and curves of the study in ``out`` from the episodes
+    its ``study.json`` recorded (no episode is run again); rewrite both files."""
+    report = json.loads((out / "study.json").read_text())
+    first, last = report["test_seeds"]
+    n = last - first + 1
+    lines = [f"Test episodes: seeds {first}-{last}, {n} per run and baseline.", ""]
+    for env_id, task in report["tasks"].items():
+        run_dirs = [Path(r) for r in task["runs"]]
+        learner = task["learner"]
+        episodes = {
+            label: [[EpisodeResult(**r) for r in run] for run in runs]
+            for label, runs in task["episodes"].items()
+        }
+        stats = statistics(episodes, learner)
+        task["statistics"] = stats
+        curve = plot_curves(env_id, run_dirs, out / f"curves_{env_id}.png", learner)
+        table, runs = results_table(env_id, stats, learner), runs_table(run_dirs, stats, learner)
+        lines += [f"## {env_id}", "", table, "", runs]
+        lines += ["", f"![learning curves of {env_id}]({curve.name})", ""]
+    (out / "study.json").write_text(json.dumps(report, indent=1) + "\n")
+    (out / "results.md").write_text("\n".join(lines))
+    return report
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--runs", type=Path, required=True, help="folder of run folders")
+    parser.add_argument("--runs", type=Path, help="folder of run folders")
     parser.add_argument("--out", type=Path, required=True, help="output folder")
     parser.add_argument("--episodes", type=int, default=N_TEST, help="test episodes")
     parser.add_argument("--seed", type=int, default=TEST_SEED, help="seed of test episode 0")
@@ -347,8 +405,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser.add_argument(
         "--baseline", action="append", default=[], help="another baseline (repeatable)"
     )
+    parser.add_argument(
+        "--restate",
+        action="store_true",
+        help="recompute the statistics of --out from the episodes its study.json recorded",
+    )
     args = parser.parse_args(argv)
-    run_study(args.runs, args.out, args.episodes, args.seed, args.env, args.baseline)
+    if args.restate:
+        restate(args.out)
+    elif args.runs is None:
+        parser.error("--runs is required (or --restate)")
+    else:
+        run_study(args.runs, args.out, args.episodes, args.seed, args.env, args.baseline)
     print((args.out / "results.md").read_text())
     return 0
 

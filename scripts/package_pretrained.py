@@ -43,18 +43,9 @@ def main() -> int:
             continue
         scored = [(json.loads((d / "best.json").read_text()), d) for d in run_dirs]
         best, run_dir = max(scored, key=lambda item: item[0]["mean_reward"])
-        folder = OUT / env_id
-        folder.mkdir(parents=True, exist_ok=True)
-        for stale in folder.glob("*"):
-            stale.unlink()
-        shutil.copy(run_dir / "best_model.zip", folder / "model.zip")
-        stats = run_dir / "best_model_vecnormalize.pkl"  # the searches keep theirs in the model
-        if stats.is_file():
-            shutil.copy(stats, folder / "model_vecnormalize.pkl")
-        shutil.copy(run_dir / "config.yaml", folder / "config.yaml")
         provenance = {
             "env_id": env_id,
-            "runs": run_dir.parent.relative_to(ROOT).as_posix(),
+            "runs": run_dir.resolve().parent.relative_to(ROOT).as_posix(),
             "run": run_dir.name,
             "selection": "the run of highest best validation return of the study's five",
             "validation_return": best["mean_reward"],
@@ -69,6 +60,15 @@ def main() -> int:
             returns = [e["metrics"]["return"] for e in task["episodes"][learner][index]]
             provenance["test_mean_return"] = sum(returns) / len(returns)
             provenance["test_seeds"] = test_seeds
+        folder = OUT / env_id
+        folder.mkdir(parents=True, exist_ok=True)
+        for stale in folder.glob("*"):
+            stale.unlink()
+        shutil.copy(run_dir / "best_model.zip", folder / "model.zip")
+        stats = run_dir / "best_model_vecnormalize.pkl"  # the searches keep theirs in the model
+        if stats.is_file():
+            shutil.copy(stats, folder / "model_vecnormalize.pkl")
+        shutil.copy(run_dir / "config.yaml", folder / "config.yaml")
         (folder / "provenance.json").write_text(json.dumps(provenance, indent=1) + "\n")
         print(f"{env_id}: {run_dir.name} (validation {best['mean_reward']:.1f}) -> {folder}")
     return 0

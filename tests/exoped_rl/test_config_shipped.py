@@ -197,7 +197,7 @@ EXPECTED: dict[str, tuple[str, int, int, dict, dict, dict, dict]] = {
     ),
     "td3_exoped.yaml": ("td3", 0, 500000, _TD3, _OFF_POLICY_ENV, _NORMALIZE_OBS, _TRAIN_OFF_POLICY),
 }
-#: the pretrained policies: study 3's selected runs (docs/study3/runs/<env id>/<run>/)
+#: the pretrained policies: study 4's selected runs (docs/study4/runs/<env id>/<run>/)
 PRETRAINED = ("Exoped-v2", "ExopedObstacles-v2")
 
 
@@ -281,35 +281,20 @@ def test_the_written_run_config_reloads_to_the_same_run(name, tmp_path):
     assert resolved(again) == resolved(config)
 
 
-#: baselines renamed in 0.6 (``docs/changelog.md``): the study's records keep the names they
-#: ran with, the shipped configs today's names of the same baselines
-RENAMED_BASES = {
-    "base: obstacle_aware,": 'base: "obstacle_aware:over=speed_matched_library",',
-    "base: gait_library,": "base: speed_matched_library,",
-    "base=obstacle_aware ": "base=obstacle_aware:over=speed_matched_library ",
-}
-
-
-def _renamed(text):
-    for old, new in RENAMED_BASES.items():
-        text = text.replace(old, new)
-    return text
-
-
 @pytest.mark.parametrize("env_id", PRETRAINED)
 def test_each_pretrained_policy_is_a_study_run_of_a_shipped_config(env_id):
-    """``policies/pretrained/<id>/`` holds the config of the study run its provenance names
-    (baselines by today's names), and that config is the shipped study config with the
-    settings of the run's command."""
+    """``policies/pretrained/<id>/`` holds the model and config of the study run its
+    provenance names, and that config is the shipped study config with the settings of the
+    run's command."""
     import json
     import shlex
 
     folder = ROOT / "policies" / "pretrained" / env_id
     provenance = json.loads((folder / "provenance.json").read_text())
-    run = ROOT / provenance.get("runs", f"docs/study3/runs/{env_id}") / provenance["run"]
-    assert (folder / "config.yaml").read_text() == _renamed((run / "config.yaml").read_text())
+    run = ROOT / provenance["runs"] / provenance["run"]
+    assert (folder / "config.yaml").read_text() == (run / "config.yaml").read_text()
     assert (folder / "model.zip").read_bytes() == (run / "best_model.zip").read_bytes()
-    words = shlex.split(_renamed((run / "command.txt").read_text()))
+    words = shlex.split((run / "command.txt").read_text())
     source = ROOT / words[words.index("--config") + 1]
     overrides = [words[i + 1] for i, w in enumerate(words) if w == "--set"]
     shipped = with_env_kwargs(config_from_dict(load_yaml(folder / "config.yaml")))

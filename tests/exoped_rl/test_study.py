@@ -14,9 +14,11 @@ from exoped_rl.episodes import METRICS, EpisodeResult
 from exoped_rl.loading import EvaluationError, resolve_policy
 from exoped_rl.study import (
     evaluate_task,
+    improvement_interval_over_episodes,
     learner_label,
     probability_of_improvement,
     read_curve,
+    restate,
     statistics,
 )
 
@@ -71,6 +73,54 @@ def test_probability_of_improvement_is_rliables_exactly():
         assert probability_of_improvement(z, z) == metrics.probability_of_improvement(z, z)
 
 
+def test_the_interval_over_episodes_widens_rliables_and_holds_the_point():
+    """With one baseline run, rliable's interval (runs resampled) is narrow; resampling the
+    episodes too widens it and keeps the point estimate inside; a learner better on every
+    episode stays at 1 under any resampling; and a shift of the episodes decides."""
+    rng = np.random.default_rng(3)
+    episode = rng.normal(0.0, 10.0, 60)  # what the episode's patient and command give
+    learner = episode + rng.normal(0.5, 1.0, (5, 60))
+    baseline = episode[None, :] + rng.normal(0.0, 1.0, (1, 60))
+    result = statistics({"L": _episodes(learner), "b": _episodes(baseline)}, "L", reps=300)
+    low, high = result["b"]["p_improvement_ci_episodes"]
+    r_low, r_high = result["b"]["p_improvement_ci"]
+    assert low <= result["b"]["p_improvement"] <= high
+    assert high - low > r_high - r_low
+    assert improvement_interval_over_episodes(learner + 100, baseline, reps=50) == (1.0, 1.0)
+    again = improvement_interval_over_episodes(learner, baseline, reps=300)
+    assert again == (low, high)  # the same seed, the same replicates
+
+
+def test_restate_recomputes_the_recorded_studys_statistics(tmp_path):
+    """``--restate`` gives the statistics ``statistics`` gives for the recorded episodes."""
+    import json
+
+    rng = np.random.default_rng(4)
+    episodes = {
+        "CMAES": _episodes(rng.normal(5, 1, (2, 10))),
+        "b": _episodes(rng.normal(4, 1, (1, 10))),
+    }
+    runs = []
+    for k in range(2):
+        run = tmp_path / f"run_s{k}"
+        (run / "eval").mkdir(parents=True)
+        (run / "best.json").write_text(json.dumps({"mean_reward": 1.0, "step": 0}))
+        runs.append(str(run))
+    task = {
+        "runs": runs,
+        "learner": "CMAES",
+        "statistics": {},
+        "episodes": {k: [[r._asdict() for r in run] for run in v] for k, v in episodes.items()},
+    }
+    (tmp_path / "study.json").write_text(
+        json.dumps({"test_seeds": [0, 9], "tasks": {"Exoped-v2": task}})
+    )
+    report = restate(tmp_path)
+    stats = report["tasks"]["Exoped-v2"]["statistics"]
+    assert stats == json.loads(json.dumps(statistics(episodes, "CMAES")))
+    assert "| b |" in (tmp_path / "results.md").read_text()
+
+
 def test_learning_curve_keeps_only_completed_evaluations(tmp_path):
     (tmp_path / "eval").mkdir()
     (tmp_path / "eval" / "curve.csv").write_text(
@@ -107,7 +157,7 @@ def test_the_study_evaluates_a_stride_residual_run_as_evaluate_does(tmp_path, ti
 
 @pytest.mark.parametrize("env_id", ["Exoped-v2", "ExopedObstacles-v2"])
 def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(env_id):
-    """Study 3's selected run of each task, trained per stride: by name on the plain env,
+    """Study 4's selected run of each task, trained per stride: by name on the plain env,
     asked once per stride (``policy_on``), its actions in the env's action space."""
     from exoped_rl.evaluation import policy_on
     from exoped_rl.stride_policy import PerStride
@@ -126,6 +176,31 @@ def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(env_id):
         obs, *_ = env.step(action)
     with pytest.raises(EvaluationError, match="pretrained:Exoped-v2"):
         resolve_policy("pretrained:Nope-v0", env, env_id)
+
+
+@pytest.mark.parametrize("env_id", ["Exoped-v2", "ExopedObstacles-v2"])
+def test_the_pretrained_policy_walks_its_study_runs_first_test_episode_again(env_id):
+    """``pretrained:<id>`` is the run its provenance names: on the first test episode it
+    walks the return the study recorded for that run, bit for bit (the same computation)."""
+    from pathlib import Path
+
+    from exoped_rl.episodes import run_episodes
+    from exoped_rl.evaluation import load_policies, policy_on
+
+    provenance = json.loads((exoped_env_pretrained() / env_id / "provenance.json").read_text())
+    report = Path(provenance["runs"].replace("/runs/", "/report/")) / "study.json"
+    task = json.loads((Path(__file__).resolve().parents[2] / report).read_text())["tasks"][env_id]
+    index = [Path(r).name for r in task["runs"]].index(provenance["run"])
+    recorded = task["episodes"][task["learner"]][index][0]
+    (loaded,), kwargs, _ = load_policies([f"pretrained:{env_id}"], env_id, which="best")
+    (walked,) = run_episodes(
+        env_id,
+        kwargs,
+        None,
+        [provenance["test_seeds"][0]],
+        make_policy=lambda venv: policy_on(loaded, loaded.policy, venv),
+    )
+    assert walked.metrics["return"] == recorded["metrics"]["return"]
 
 
 def exoped_env_pretrained():

@@ -1,5 +1,5 @@
-algo: ppo
-total_timesteps: 2000000
+algo: cmaes
+total_timesteps: 200000000
 seed: 0
 env:
   id: Exoped-v2
@@ -51,23 +51,27 @@ env:
     fall_height: 0.75
     max_pitch: 0.6
     reset_noise_scale: 0.01
-  n_envs: 16
+  n_envs: 64
   vec_env: batched
   max_episode_steps: null
-  residual: null
-normalize: {obs: true, reward: true, clip_obs: 10.0, clip_reward: 10.0}
-policy:
-  net_arch:
-    pi: [128, 128]
-    vf: [128, 128]
-  activation_fn: tanh
-  log_std_init: -1.0
-  ortho_init: null
-  n_critics: null
-hyperparams: {lr_schedule: constant, learning_rate: 0.0003, n_steps: 64, batch_size: 256,
-  n_epochs: 10, gamma: 0.95, gae_lambda: 0.95, clip_range: 0.2, clip_range_vf: null,
-  normalize_advantage: true, ent_coef: 0.0, vf_coef: 0.5, max_grad_norm: 0.5, use_sde: false,
-  sde_sample_freq: -1, rollout_buffer_kwargs: null, target_kl: null, stats_window_size: 100}
-train: {checkpoint_freq: 4096, keep_checkpoints: 2, eval_freq: 4096, eval_episodes: 10,
+  residual: {base: gait_library, scale: 0.3, step_time_scale: null}
+normalize: {obs: false, reward: false, clip_obs: 10.0, clip_reward: 10.0}
+policy: {net_arch: null, activation_fn: null, log_std_init: null, ortho_init: null,
+  n_critics: null}
+hyperparams:
+  lr_schedule: constant
+  warmup: uniform
+  warmup_std: 0.05
+  initial_std: null
+  actor_delay: 0
+  popsize: 16
+  sigma0: 0.05
+  episodes: 4
+  obs_clip: 5.0
+  features: [speed_command, walking_speed, pilot_height, pilot_mass, torso_pitch,
+    pelvis_velocity, winding_temperature]
+  init: zero
+  init_episodes: 8
+train: {checkpoint_freq: 256000, keep_checkpoints: 2, eval_freq: 256000, eval_episodes: 10,
   eval_seed: 1000000, eval_at_start: true, time_limit: 900.0, progress_bar: false,
   device: cpu, torch_threads: 1, log_interval: 1, verbose: 1}

@@ -1,6 +1,6 @@
-algo: tqc
-total_timesteps: 2000000
-seed: 4
+algo: ars
+total_timesteps: 200000000
+seed: 0
 env:
   id: ExopedObstacles-v2
   kwargs_file: null
@@ -58,24 +58,16 @@ env:
     fall_height: 0.75
     max_pitch: 0.6
     reset_noise_scale: 0.01
-  n_envs: 4
+  n_envs: 64
   vec_env: batched
   max_episode_steps: null
-  residual: {base: "obstacle_aware:over=speed_matched_library", scale: 0.3, step_time_scale: null}
-normalize: {obs: true, reward: false, clip_obs: 10.0, clip_reward: 10.0}
-policy:
-  net_arch:
-    pi: [256, 256]
-    qf: [256, 256]
-  activation_fn: relu
-  log_std_init: null
-  ortho_init: null
-  n_critics: null
-hyperparams: {lr_schedule: constant, learning_rate: 0.0003, buffer_size: 200000, learning_starts: 256,
-  batch_size: 256, tau: 0.005, gamma: 0.95, train_freq: 1, gradient_steps: -1, action_noise: null,
-  replay_buffer_kwargs: null, optimize_memory_usage: false, n_steps: 1, ent_coef: auto,
-  target_update_interval: 1, target_entropy: auto, top_quantiles_to_drop_per_net: 2,
-  use_sde: false, sde_sample_freq: -1, use_sde_at_warmup: false, stats_window_size: 100}
-train: {checkpoint_freq: 2000, keep_checkpoints: 1, eval_freq: 2000, eval_episodes: 10,
+  residual: {base: obstacle_aware, scale: 0.3, step_time_scale: null}
+normalize: {obs: false, reward: false, clip_obs: 10.0, clip_reward: 10.0}
+policy: {net_arch: null, activation_fn: null, log_std_init: null, ortho_init: null,
+  n_critics: null}
+hyperparams: {lr_schedule: constant, warmup: uniform, warmup_std: 0.05, initial_std: null,
+  actor_delay: 0, learning_rate: 0.02, n_directions: 8, n_top: 4, noise_std: 0.05,
+  episodes: 4, obs_clip: 5.0, features: null, init: zero, init_episodes: 8}
+train: {checkpoint_freq: 256000, keep_checkpoints: 2, eval_freq: 256000, eval_episodes: 10,
   eval_seed: 1000000, eval_at_start: true, time_limit: 900.0, progress_bar: false,
   device: cpu, torch_threads: 1, log_interval: 1, verbose: 1}
