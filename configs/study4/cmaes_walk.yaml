@@ -1,6 +1,7 @@
 # Study 4, the six-minute walk: CMA-ES on paired episodes (exoped_rl.search, algo: cmaes) over
 # distance_gait (the per-height constant gait of the farthest walk test), the context policy of
-# configs/study4/cmaes_context.yaml on a budget a 360 s episode allows: a population of 8, every
+# configs/study4/cmaes_context.yaml (with the walk test's context entries) on a budget a 360 s
+# episode allows: a population of 8, every
 # candidate on the same 2 training walk tests: 8 x 2 = 16 envs, 16 x 18,000 = 288,000 env ticks
 # a generation. Trained on distance (heat, overload and effort weights 0; the drives' limits
 # stay physical). Checkpoints and validation (5 walk tests) every 2 generations.
@@ -20,8 +21,10 @@ hyperparams:
   popsize: 8
   sigma0: 0.05
   episodes: 2
-  features: [speed_command, walking_speed, pilot_height, pilot_mass, torso_pitch,
-             pelvis_velocity, winding_temperature]
+  # the context entries the walk test observes (it has no speed command and no walking
+  # speed entry), and its clock: what pacing the windings' heat over six minutes needs
+  features: [pilot_height, pilot_mass, torso_pitch, pelvis_velocity, winding_temperature,
+             elapsed_time]
 train:
   checkpoint_freq: 576000
   keep_checkpoints: 2
