@@ -24,12 +24,12 @@ def test_main_yaml_loads_to_its_values():
     job = load_job(MAIN)
     assert job == JobConfig(
         train=JobTrain(
-            config="study3/ppo_stride.yaml",
+            config="study4/cmaes_context.yaml",
             overrides={
-                "total_timesteps": 8192,
+                "total_timesteps": 2048000,
                 "train.time_limit": None,
-                "train.checkpoint_freq": 4096,
-                "train.eval_freq": 4096,
+                "train.checkpoint_freq": 256000,
+                "train.eval_freq": 256000,
                 "train.eval_episodes": 10,
             },
         ),
@@ -59,10 +59,15 @@ def test_main_yaml_overrides_reach_the_training_config():
     config = load_config(
         MAIN.parent / job.train.config, settings=job.train.overrides, check_env=False
     )
-    assert (config.total_timesteps, config.env.id) == (8192, "Exoped-v2")
+    assert (config.algo, config.total_timesteps, config.env.id) == ("cmaes", 2048000, "Exoped-v2")
     assert config.env.kwargs["decision"] == "stride"
     t = config.train
-    assert (t.checkpoint_freq, t.eval_freq, t.eval_episodes, t.time_limit) == (4096, 4096, 10, None)
+    assert (t.checkpoint_freq, t.eval_freq, t.eval_episodes, t.time_limit) == (
+        256000,
+        256000,
+        10,
+        None,
+    )
 
 
 def test_sections_default_and_are_frozen(tmp_path):
