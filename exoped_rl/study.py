@@ -362,12 +362,32 @@ def run_study(
                 for label, runs in episodes_by_policy.items()
             },
         }
-        table, runs = results_table(env_id, stats, learner), runs_table(run_dirs, stats, learner)
-        lines += [f"## {env_id}", "", table, "", runs]
-        lines += ["", f"![learning curves of {env_id}]({curve.name})", ""]
+        lines += _section(env_id, run_dirs, stats, learner, curve)
+    _write(out, report, lines)
+    return report
+
+
+def _section(
+    env_id: str, run_dirs: Sequence[Path], stats: Mapping[str, Any], learner: str, curve: Path
+) -> list[str]:
+    """One task's lines of ``results.md``: the results table, the runs and the curves."""
+    table, runs = results_table(env_id, stats, learner), runs_table(run_dirs, stats, learner)
+    return [
+        f"## {env_id}",
+        "",
+        table,
+        "",
+        runs,
+        "",
+        f"![learning curves of {env_id}]({curve.name})",
+        "",
+    ]
+
+
+def _write(out: Path, report: Mapping[str, Any], lines: Sequence[str]) -> None:
+    """``study.json`` and ``results.md`` into ``out``."""
     (out / "study.json").write_text(json.dumps(report, indent=1) + "\n")
     (out / "results.md").write_text("\n".join(lines))
-    return report
 
 
 def restate(out: Path) -> dict[str, Any]:
@@ -387,11 +407,8 @@ def restate(out: Path) -> dict[str, Any]:
         stats = statistics(episodes, learner)
         task["statistics"] = stats
         curve = plot_curves(env_id, run_dirs, out / f"curves_{env_id}.png", learner)
-        table, runs = results_table(env_id, stats, learner), runs_table(run_dirs, stats, learner)
-        lines += [f"## {env_id}", "", table, "", runs]
-        lines += ["", f"![learning curves of {env_id}]({curve.name})", ""]
-    (out / "study.json").write_text(json.dumps(report, indent=1) + "\n")
-    (out / "results.md").write_text("\n".join(lines))
+        lines += _section(env_id, run_dirs, stats, learner, curve)
+    _write(out, report, lines)
     return report
 
 
