@@ -1,10 +1,11 @@
-"""What a run trains: the vector env of a config, its normalisation, and the SB3 model with
-the config's hyperparameters (``exoped_rl.config.hyperparams``) and policy network."""
+"""What a run trains: the vector env of a config, its normalisation, and the model of its
+learner (``exoped_rl.config.learners``) with the config's hyperparameters
+(``exoped_rl.config.hyperparams``) and policy network."""
 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Any, get_args
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -24,17 +25,14 @@ from stable_baselines3.common.vec_env import (
     VecNormalize,
 )
 
-from exoped_rl.config.hyperparams import Algorithm, NoiseConfig, algorithm_class, constructor_kwargs
+from exoped_rl.config.hyperparams import constructor_kwargs
+from exoped_rl.config.learners import NoiseConfig, algorithm_class, learner
 from exoped_rl.config.schema import Config, ResidualConfig
 from exoped_rl.envs import make_env
 from exoped_rl.residual import wrap, wrap_vec
 from exoped_rl.stride_policy import tick_interface
 from exoped_rl.vec_env import ExopedVecEnv
 
-#: each learner's SB3 class, from the config's one table
-ALGORITHMS: dict[str, type[BaseAlgorithm]] = {a: algorithm_class(a) for a in get_args(Algorithm)}
-#: learners that run their own paired episodes on the tick interface (``exoped_rl.search``)
-SEARCH_ALGORITHMS = ("ars", "cmaes")
 ACTIVATIONS = {
     "tanh": torch.nn.Tanh,
     "relu": torch.nn.ReLU,
@@ -57,12 +55,12 @@ def make_vec_env(
 ) -> VecEnv:
     """Monitored vector env of ``config.env`` (env ``i`` seeded ``seed + i``), unnormalised.
 
-    A paired search (``SEARCH_ALGORITHMS``) trains on the tick interface and holds its
+    A search (a learner of kind ``search``) trains on the tick interface and holds its
     per-stride action itself (``exoped_rl.search``); its evaluation env is the config's."""
     n = config.env.n_envs if n_envs is None else n_envs
     kind = config.env.vec_env if vec_env is None else vec_env
     kwargs = dict(config.env.kwargs)
-    if training and config.algo in SEARCH_ALGORITHMS:
+    if training and learner(config.algo).kind == "search":
         kwargs = tick_interface(kwargs)
     if kind == "batched":
         batched: VecEnv = VecMonitor(
@@ -168,7 +166,7 @@ def build_model(config: Config, venv: VecEnv, tensorboard: Path | None) -> BaseA
         tensorboard_log=None if tensorboard is None else str(tensorboard),
         **algorithm_kwargs(config, int(np.prod(venv.action_space.shape))),
     )
-    if config.env.residual is not None and config.algo not in SEARCH_ALGORITHMS:
+    if config.env.residual is not None and learner(config.algo).kind != "search":
         zero_action_output(model)  # a search's policy starts at zero weights and bias
     return with_warm_start(model, config, initial=True)
 
@@ -176,14 +174,14 @@ def build_model(config: Config, venv: VecEnv, tensorboard: Path | None) -> BaseA
 def needs_warm_start(config: Config) -> bool:
     """Whether ``config`` asks for an off-policy start repair (``exoped_rl.warm_start``)."""
     hp = config.hyperparams
-    return config.algo in ("sac", "td3", "tqc", "crossq") and (
+    return learner(config.algo).kind == "off_policy" and (
         hp.warmup != "uniform" or hp.actor_delay > 0 or hp.initial_std is not None
     )
 
 
 def learner_class(config: Config) -> type[BaseAlgorithm]:
     """The class a run of ``config`` is built and loaded as."""
-    cls = ALGORITHMS[config.algo]
+    cls = algorithm_class(config.algo)
     if needs_warm_start(config):
         from exoped_rl.warm_start import warm_class
 

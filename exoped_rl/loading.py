@@ -3,9 +3,10 @@ policies and baselines (``resolve_policy``).
 
 - a run folder of ``train.py`` (its ``best_model.zip``, else ``final_model.zip``, else its
   newest checkpoint; ``which="final"`` prefers the final model);
-- a model file ``*.zip`` (the algorithm is read from the file; VecNormalize statistics are
-  taken from ``<stem>_vecnormalize.pkl`` beside it, and the run's config from the folders
-  above it if there is one);
+- a model file ``*.zip`` (loaded as the learner its run's config names, else as the one
+  the file's saved keys tell, ``exoped_rl.config.learners.recognise``; VecNormalize
+  statistics are taken from ``<stem>_vecnormalize.pkl`` beside it, and the run's config
+  from the folders above it if there is one);
 - ``pretrained:<env id>``: the policy shipped for that task in ``policies/pretrained/``
   (model, normalisation statistics, config, provenance; ``docs/study3.md``);
 - a baseline: ``experiment1``, ``experiment2``, ``constant[:key=value,...]``,
@@ -27,22 +28,11 @@ import numpy as np
 
 from exoped_rl.config import config_from_dict
 from exoped_rl.config.env_kwargs import check_env_kwargs
-from exoped_rl.config.hyperparams import algorithm_class
+from exoped_rl.config.learners import algorithm_class, learners, recognise
 from exoped_rl.config.sources import load_yaml
 from exoped_rl.config.validation import ConfigError
 from exoped_rl.run_folder import vecnormalize_path
 from policies import is_baseline, make_baseline
-
-#: keys of an SB3 model file's data that tell its algorithm: all of a row's keys, first match
-ALGORITHM_KEYS = (
-    (("n_directions", "noise_std"), "ars"),
-    (("popsize", "sigma0", "es"), "cmaes"),
-    (("top_quantiles_to_drop_per_net",), "tqc"),
-    (("policy_delay", "target_entropy"), "crossq"),
-    (("policy_delay",), "td3"),
-    (("target_entropy",), "sac"),
-    (("clip_range",), "ppo"),
-)
 
 
 class EvaluationError(RuntimeError):
@@ -112,19 +102,20 @@ class NormalizedModel(ModelWrapper):
 
 # ---------------------------------------------------------------------------------- loading
 def detect_algorithm(model_path: Path) -> str:
-    """The algorithm (one of ``config.hyperparams.Algorithm``) of an SB3 model file, from its
-    ``data`` (no unpickling)."""
+    """The registered learner whose model ``model_path`` is, from the keys of its ``data``
+    (no unpickling; ``exoped_rl.config.learners.recognise``)."""
     try:
         with zipfile.ZipFile(model_path) as archive:
             data = json.loads(archive.read("data"))
     except (zipfile.BadZipFile, KeyError, ValueError, OSError) as e:
         raise EvaluationError(f"{model_path} is not a Stable-Baselines3 model file: {e}") from None
-    for keys, algo in ALGORITHM_KEYS:
-        if all(key in data for key in keys):
-            return algo
-    raise EvaluationError(
-        f"{model_path}: cannot tell the algorithm (not PPO, SAC, TD3, TQC, CrossQ, ARS or CMA-ES)"
-    )
+    found = recognise(data)
+    if found is None:
+        raise EvaluationError(
+            f"{model_path}: cannot tell the algorithm (not one of the registered learners: "
+            f"{', '.join(learners())})"
+        )
+    return found.name
 
 
 def _run_config(folder: Path) -> Any:
@@ -163,11 +154,15 @@ def _model_in_run(run_dir: Path, which: str) -> tuple[Path, list[str]]:
     )
 
 
-def load_model(model_path: Path, observation_shape: tuple[int, ...]) -> NormalizedModel:
-    """Load an SB3 model file and the VecNormalize statistics beside it (if any)."""
+def load_model(
+    model_path: Path, observation_shape: tuple[int, ...], algo: str | None = None
+) -> NormalizedModel:
+    """Load a model file as the registered learner ``algo`` (None: the one its saved keys
+    tell) and the VecNormalize statistics beside it (if any)."""
     if not model_path.is_file():
         raise EvaluationError(f"model file {model_path} not found")
-    algo = detect_algorithm(model_path)
+    if algo is None:
+        algo = detect_algorithm(model_path)
     import torch
 
     torch.set_num_threads(1)
@@ -235,8 +230,10 @@ def resolve_policy(spec: str, env: gym.Env, env_id: str, which: str = "best") ->
         env_kwargs = None
         trained_on = None
         residual = None
+        algo = None
         if run_dir is not None:
             config = _run_config(run_dir)
+            algo = config.algo
             trained_on = config.env.id
             residual = config.env.residual
             if SUCCESSORS.get(trained_on) == env_id:
@@ -253,7 +250,7 @@ def resolve_policy(spec: str, env: gym.Env, env_id: str, which: str = "best") ->
                     f"{model_path}: the run normalised observations but "
                     f"{model_path.stem}_vecnormalize.pkl is missing"
                 )
-        model = load_model(model_path, shape)
+        model = load_model(model_path, shape, algo)
         label = _label_of(path, run_dir, model_path)
         if residual is not None:
             scale = f"scale {residual.scale:g}"

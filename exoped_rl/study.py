@@ -23,6 +23,7 @@ from typing import Any
 import numpy as np
 
 from exoped_rl.config import config_from_dict
+from exoped_rl.config.learners import learners
 from exoped_rl.config.sources import load_yaml
 from exoped_rl.episodes import EpisodeResult, run_episodes
 from policies import make_baseline
@@ -299,8 +300,6 @@ def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path, learner: str 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from exoped_rl.algorithms import SEARCH_ALGORITHMS  # the searches count env ticks
-
     fig, axes = plt.subplots(1, 2, figsize=(10, 3.8), sharey=True)
     unit = "ticks"
     for run_dir in run_dirs:
@@ -312,7 +311,8 @@ def plot_curves(env_id: str, run_dirs: Sequence[Path], path: Path, learner: str 
         axes[0].plot(curve[:, 0], curve[:, 2], marker=".", label=label)
         axes[1].plot(curve[:, 1] / 60.0, curve[:, 2], marker=".", label=label)
         per_stride = config.env.kwargs.get("decision") == "stride"
-        unit = "strides" if per_stride and config.algo not in SEARCH_ALGORITHMS else "ticks"
+        search = learners()[config.algo].kind == "search"  # a search counts env ticks
+        unit = "strides" if per_stride and not search else "ticks"
     axes[0].set_xlabel(f"env steps ({unit})")
     axes[1].set_xlabel("wall-clock time (min)")
     axes[0].set_ylabel("mean validation return (10 episodes)")

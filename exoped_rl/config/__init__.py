@@ -3,14 +3,14 @@
 A config is one YAML file (``configs/*.yaml``) whose sections map one to one onto the
 models of ``exoped_rl.config.schema``::
 
-    algo: ppo                  # ppo | sac | td3
+    algo: ppo                  # a registered learner (exoped_rl.config.learners)
     seed: 0
     total_timesteps: 1000000
     env:        EnvConfig       (id, kwargs_file, kwargs, n_envs, vec_env, max_episode_steps,
                                  residual: ResidualConfig (base, scale) or null)
     normalize:  NormalizeConfig (VecNormalize of observations and rewards)
     policy:     PolicyConfig    (network of the SB3 MlpPolicy)
-    hyperparams:                keyword arguments of the SB3 algorithm's constructor, SB3's
+    hyperparams:                keyword arguments of the learner's constructor, its
                                 defaults for the rest (exoped_rl.config.hyperparams)
     train:      TrainConfig     (checkpoints, evaluation, logging, device)
 
@@ -26,10 +26,11 @@ the inline ``env.kwargs``; their names are checked against the constructor's sig
 their values by building the env once, all before any training starts.
 
 The package's modules, each name imported from the one that defines it: ``schema`` (the
-sections), ``hyperparams`` (the algorithms' hyperparameters), ``env_kwargs`` (checking the
-env kwargs), ``sources`` (YAML files and overrides), ``validation`` (``ConfigError``, the
-strict field types); this module reads whole configs (``load_config``, ``config_from_dict``,
-``resolved``, ``to_dict``, ``with_env_kwargs``).
+sections), ``learners`` (the registry of the learners ``algo`` names), ``hyperparams`` (the
+learners' hyperparameters), ``env_kwargs`` (checking the env kwargs), ``sources`` (YAML
+files and overrides), ``validation`` (``ConfigError``, the strict field types); this module
+reads whole configs (``load_config``, ``config_from_dict``, ``resolved``, ``to_dict``,
+``with_env_kwargs``).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from typing import Any
 from pydantic import BaseModel
 
 from exoped_rl.config.env_kwargs import check_env_kwargs, resolved_env_kwargs, validate_env
+from exoped_rl.config.learners import learners
 from exoped_rl.config.schema import Config, EnvConfig
 from exoped_rl.config.sources import apply_overrides, load_yaml, plain
 from exoped_rl.config.validation import ConfigError, validated
@@ -53,7 +55,7 @@ def config_from_dict(data: Any) -> Config:
     if not isinstance(data, Mapping):
         raise ConfigError(f"config must be a mapping, got {data!r}")
     if "algo" not in data:
-        raise ConfigError("algo is required (one of 'ppo', 'sac', 'td3')")
+        raise ConfigError(f"algo is required (one of {', '.join(map(repr, learners()))})")
     return validated(Config, data)
 
 

@@ -4,14 +4,17 @@ from __future__ import annotations
 
 from typing import Annotated, Any, Literal
 
-from pydantic import Field, SerializeAsAny, ValidationInfo, field_validator, model_validator
-
-from exoped_rl.config.hyperparams import (
-    Algorithm,
-    Hyperparams,
-    hyperparams_from_dict,
-    hyperparams_model,
+from pydantic import (
+    BeforeValidator,
+    Field,
+    SerializeAsAny,
+    ValidationInfo,
+    field_validator,
+    model_validator,
 )
+
+from exoped_rl.config.hyperparams import Hyperparams, hyperparams_from_dict, hyperparams_model
+from exoped_rl.config.learners import learner, learners
 from exoped_rl.config.validation import (
     Bool,
     ConfigError,
@@ -92,23 +95,6 @@ class PolicyConfig(Section):
     n_critics: Annotated[Int, interval(1, 10)] | None = None  # sac, td3
 
 
-POLICY_KEYS = {  # PolicyConfig fields each algorithm accepts (besides the network)
-    "ppo": {"log_std_init", "ortho_init"},
-    "sac": {"log_std_init", "n_critics"},
-    "td3": {"n_critics"},
-    "tqc": {"log_std_init", "n_critics"},
-    "crossq": {"log_std_init", "n_critics"},
-    "ars": set(),
-    "cmaes": set(),
-}
-_NET_ARCH_KEYS = {
-    "ppo": {"pi", "vf"},
-    **{algo: {"pi", "qf"} for algo in ("sac", "td3", "tqc", "crossq")},
-    "ars": set(),
-    "cmaes": set(),
-}
-
-
 class TrainConfig(Section):
     """Checkpoints, evaluation during training, logging and compute."""
 
@@ -129,11 +115,20 @@ class TrainConfig(Section):
     verbose: Annotated[Int, interval(0, 2)] = 1
 
 
-class Config(Section):
-    """One training run, fully specified. ``hyperparams`` is the model of ``algo``'s
-    hyperparameters (``exoped_rl.config.hyperparams``)."""
+def _registered(algo: Any) -> Any:
+    """``algo`` if it names a registered learner (``exoped_rl.config.learners``)."""
+    names = learners()
+    if not isinstance(algo, str) or algo not in names:
+        raise ConfigError(f"algo must be one of {', '.join(map(repr, names))}, got {algo!r}")
+    return algo
 
-    algo: Algorithm
+
+class Config(Section):
+    """One training run, fully specified. ``algo`` names a registered learner
+    (``exoped_rl.config.learners``), and ``hyperparams`` is the model of its hyperparameters
+    (``exoped_rl.config.hyperparams``)."""
+
+    algo: Annotated[Str, BeforeValidator(_registered)]
     total_timesteps: Annotated[Int, interval(1)]
     seed: Annotated[Int, interval(0, 2**31 - 1)] = 0
     env: EnvConfig = Field(default_factory=EnvConfig)
@@ -156,68 +151,25 @@ class Config(Section):
 
     @model_validator(mode="after")
     def _fits_the_algorithm(self) -> Config:
+        entry = learner(self.algo)
         for name in ("log_std_init", "ortho_init", "n_critics"):
-            if getattr(self.policy, name) is not None and name not in POLICY_KEYS[self.algo]:
+            if getattr(self.policy, name) is not None and name not in entry.policy_keys:
                 raise ConfigError(f"policy.{name} does not apply to {self.algo}")
         arch = self.policy.net_arch
-        if isinstance(arch, dict) and set(arch) != _NET_ARCH_KEYS[self.algo]:
+        if isinstance(arch, dict) and set(arch) != set(entry.net_arch_keys):
             raise ConfigError(
                 f"policy.net_arch for {self.algo} must have the keys "
-                f"{sorted(_NET_ARCH_KEYS[self.algo])}, got {sorted(arch)}"
+                f"{sorted(entry.net_arch_keys)}, got {sorted(arch)}"
             )
+        if entry.check is not None:
+            entry.check(self)
         hp = self.hyperparams
-        if self.algo == "ppo":
-            rollout = hp.n_steps * self.env.n_envs
-            if hp.batch_size > rollout:
-                raise ConfigError(
-                    f"hyperparams.batch_size ({hp.batch_size}) must be <= hyperparams.n_steps "
-                    f"* env.n_envs ({hp.n_steps} * {self.env.n_envs} = {rollout})"
-                )
-        if self.algo in ("ars", "cmaes"):
-            self._fits_the_paired_search()
         warm = {"warmup": "uniform", "warmup_std": 0.05, "initial_std": None, "actor_delay": 0}
         changed = [k for k, default in warm.items() if getattr(hp, k) != default]
-        if changed and self.algo not in ("sac", "td3", "tqc", "crossq"):
+        if changed and entry.kind != "off_policy":
+            off_policy = [name for name, e in learners().items() if e.kind == "off_policy"]
             raise ConfigError(
-                f"hyperparams.{changed[0]} applies to the off-policy learners (sac, td3, tqc, "
-                f"crossq), not {self.algo}"
+                f"hyperparams.{changed[0]} applies to the off-policy learners "
+                f"({', '.join(off_policy)}), not {self.algo}"
             )
-        if hp.initial_std is not None and self.algo == "td3":
-            raise ConfigError("hyperparams.initial_std does not apply to td3 (no actor std)")
         return self
-
-    def _fits_the_paired_search(self) -> None:
-        """The paired searches (``exoped_rl.search``): one batched env of every candidate's
-        episodes, a residual decided per stride, their observation statistics their own."""
-        hp, algo = self.hyperparams, self.algo
-        if algo == "ars":
-            candidates, text = (
-                2 * hp.n_directions,
-                f"2 * hyperparams.n_directions ({hp.n_directions})",
-            )
-            if hp.n_top is not None and hp.n_top > hp.n_directions:
-                raise ConfigError(
-                    f"hyperparams.n_top must be <= hyperparams.n_directions ({hp.n_directions}), "
-                    f"got {hp.n_top}"
-                )
-        else:
-            candidates, text = hp.popsize, f"hyperparams.popsize ({hp.popsize})"
-        needed = candidates * hp.episodes
-        if self.env.n_envs != needed:
-            raise ConfigError(
-                f"env.n_envs must be {text} * hyperparams.episodes ({hp.episodes}) = {needed} "
-                f"for {algo}, got {self.env.n_envs}"
-            )
-        if self.env.vec_env != "batched":
-            raise ConfigError(f"env.vec_env must be 'batched' for {algo}, got {self.env.vec_env!r}")
-        if self.env.kwargs.get("decision") != "stride":
-            raise ConfigError(
-                f"env.kwargs.decision must be 'stride' for {algo} (it decides once per stride)"
-            )
-        if self.normalize.enabled:
-            raise ConfigError(
-                f"normalize must be disabled for {algo} (normalize.obs: false, normalize.reward: "
-                "false): its policy keeps its own observation statistics"
-            )
-        if self.env.residual is None:
-            raise ConfigError(f"env.residual must name the baseline that {algo} corrects")

@@ -23,7 +23,7 @@ from __future__ import annotations
 import copy
 import time
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar, Literal
 
 import numpy as np
 from gymnasium import spaces
@@ -32,8 +32,13 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.policies import BasePolicy
 from stable_baselines3.common.vec_env import VecEnv
 
+from exoped_rl.config.learners import RATE, Learner, at_least, float_in, register
+from exoped_rl.config.validation import ConfigError, Str
 from exoped_rl.search.policy import LinearResidualPolicy
 from exoped_rl.search.rollout import exoped_vec_env, paired_returns
+
+if TYPE_CHECKING:
+    from exoped_rl.config.schema import Config
 
 #: training episodes' seeds are below this (validation and test seeds start at 1,000,000)
 TRAINING_SEEDS = 1_000_000
@@ -405,3 +410,84 @@ class PairedCMAES(PairedSearch):
 
     def _excluded_save_params(self) -> list[str]:
         return [*super()._excluded_save_params(), "_asked"]
+
+
+# ---------------------------------------------------------------------- the registry's entries
+def _fits_the_paired_search(config: Config, candidates: int, text: str) -> None:
+    """One batched env of every candidate's episodes (``text`` says how many candidates), a
+    residual decided per stride, the policy's observation statistics its own."""
+    hp, algo = config.hyperparams, config.algo
+    needed = candidates * hp.episodes
+    if config.env.n_envs != needed:
+        raise ConfigError(
+            f"env.n_envs must be {text} * hyperparams.episodes ({hp.episodes}) = {needed} "
+            f"for {algo}, got {config.env.n_envs}"
+        )
+    if config.env.vec_env != "batched":
+        raise ConfigError(f"env.vec_env must be 'batched' for {algo}, got {config.env.vec_env!r}")
+    if config.env.kwargs.get("decision") != "stride":
+        raise ConfigError(
+            f"env.kwargs.decision must be 'stride' for {algo} (it decides once per stride)"
+        )
+    if config.normalize.enabled:
+        raise ConfigError(
+            f"normalize must be disabled for {algo} (normalize.obs: false, normalize.reward: "
+            "false): its policy keeps its own observation statistics"
+        )
+    if config.env.residual is None:
+        raise ConfigError(f"env.residual must name the baseline that {algo} corrects")
+
+
+def _fits_ars(config: Config) -> None:
+    hp = config.hyperparams
+    if hp.n_top is not None and hp.n_top > hp.n_directions:
+        raise ConfigError(
+            f"hyperparams.n_top must be <= hyperparams.n_directions ({hp.n_directions}), "
+            f"got {hp.n_top}"
+        )
+    text = f"2 * hyperparams.n_directions ({hp.n_directions})"
+    _fits_the_paired_search(config, 2 * hp.n_directions, text)
+
+
+def _fits_cmaes(config: Config) -> None:
+    hp = config.hyperparams
+    _fits_the_paired_search(config, hp.popsize, f"hyperparams.popsize ({hp.popsize})")
+
+
+_SEARCH = {
+    "episodes": at_least(1),
+    "obs_clip": float_in(0.0, low_open=True),
+    "features": list[Str] | None,
+    "init": Literal["zero", "search"],
+    "init_episodes": at_least(1),
+}
+register(
+    Learner(
+        name="ars",
+        cls=PairedARS,
+        saved_keys=("n_directions", "noise_std"),
+        kind="search",
+        hyperparams={
+            "learning_rate": RATE,
+            "n_directions": at_least(1),
+            "n_top": at_least(1) | None,
+            "noise_std": float_in(0.0, 1.0, low_open=True),
+            **_SEARCH,
+        },
+        check=_fits_ars,
+    )
+)
+register(
+    Learner(
+        name="cmaes",
+        cls=PairedCMAES,
+        saved_keys=("popsize", "sigma0", "es"),
+        kind="search",
+        hyperparams={
+            "popsize": at_least(2),
+            "sigma0": float_in(0.0, 2.0, low_open=True),
+            **_SEARCH,
+        },
+        check=_fits_cmaes,
+    )
+)

@@ -167,7 +167,7 @@ def test_schema_fields_are_constructor_arguments_of_sb3():
     from stable_baselines3.td3.policies import TD3Policy
 
     from exoped_rl.config import hyperparams as hp
-    from exoped_rl.config import schema
+    from exoped_rl.config.learners import learner
 
     for algo, policy in (
         ("ppo", ActorCriticPolicy),
@@ -178,21 +178,22 @@ def test_schema_fields_are_constructor_arguments_of_sb3():
     ):
         accepted = set(hp.constructor_parameters(algo))
         ours = set(hyperparams_model(algo).model_fields) - set(OWN_HYPERPARAMS)
-        assert set(hp.TYPES[algo]) <= ours <= accepted, algo
+        assert set(learner(algo).hyperparams) <= ours <= accepted, algo
         python_only = accepted - ours - set(SET_BY_TRAINING)
         assert python_only == {"rollout_buffer_class", "replay_buffer_class"} & accepted, algo
         policy_args = set(inspect.signature(policy.__init__).parameters)
-        assert schema.POLICY_KEYS[algo] | {"net_arch", "activation_fn"} <= policy_args, algo
+        assert {*learner(algo).policy_keys, "net_arch", "activation_fn"} <= policy_args, algo
 
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "tqc", "crossq"])
 def test_unset_hyperparameters_are_sb3s_defaults(algo):
-    from exoped_rl.algorithms import ALGORITHMS, algorithm_kwargs
+    from exoped_rl.algorithms import algorithm_kwargs
+    from exoped_rl.config.learners import algorithm_class
 
     config = config_from_dict({"algo": algo, "total_timesteps": 10, "env": {"n_envs": 64}})
     defaults = {
         name: p.default
-        for name, p in inspect.signature(ALGORITHMS[algo].__init__).parameters.items()
+        for name, p in inspect.signature(algorithm_class(algo).__init__).parameters.items()
         if name not in SET_BY_TRAINING and p.default is not p.empty
     }
     kwargs = algorithm_kwargs(config, n_actions=3)

@@ -11,9 +11,10 @@ from typing import Any
 
 import pytest
 
-from exoped_rl.algorithms import ALGORITHMS, algorithm_kwargs
+from exoped_rl.algorithms import algorithm_kwargs
 from exoped_rl.config import config_from_dict, load_config, resolved, with_env_kwargs
 from exoped_rl.config.env_kwargs import env_parameters, resolved_env_kwargs
+from exoped_rl.config.learners import algorithm_class
 from exoped_rl.config.sources import dump_yaml, load_yaml
 from exoped_rl.job import load_job
 
@@ -220,7 +221,7 @@ def _typed(kwargs: dict[str, Any]) -> dict[str, tuple[str, Any]]:
 
 def _effective(algo: str, kwargs: dict[str, Any]) -> dict[str, tuple[str, Any]]:
     """What the constructor works with: its defaults updated by ``kwargs``."""
-    parameters = inspect.signature(ALGORITHMS[algo].__init__).parameters
+    parameters = inspect.signature(algorithm_class(algo).__init__).parameters
     assert set(kwargs) <= set(parameters), set(kwargs) - set(parameters)
     defaults = {n: p.default for n, p in parameters.items() if p.default is not p.empty}
     return _typed({**defaults, **kwargs})
