@@ -42,7 +42,7 @@ from exoped_rl.config.validation import (
 
 @functools.cache
 def _parameters(entry: Learner) -> dict[str, inspect.Parameter]:
-    parameters = inspect.signature(entry.algorithm_class().__init__).parameters
+    parameters = inspect.signature(entry.algorithm_class().__init__, eval_str=True).parameters
     variadic = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
     return {n: p for n, p in parameters.items() if n != "self" and p.kind not in variadic}
 

@@ -164,6 +164,11 @@ class Config(Section):
         if entry.check is not None:
             entry.check(self)
         hp = self.hyperparams
+        if self.normalize.enabled and "gamma" not in type(hp).model_fields:
+            raise ConfigError(
+                f"normalize needs the discount hyperparams.gamma, which {self.algo} has not "
+                "(normalize.obs: false, normalize.reward: false)"
+            )
         warm = {"warmup": "uniform", "warmup_std": 0.05, "initial_std": None, "actor_delay": 0}
         changed = [k for k, default in warm.items() if getattr(hp, k) != default]
         if changed and entry.kind != "off_policy":

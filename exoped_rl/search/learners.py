@@ -413,7 +413,7 @@ class PairedCMAES(PairedSearch):
 
 
 # ---------------------------------------------------------------------- the registry's entries
-def _fits_the_paired_search(config: Config, candidates: int, text: str) -> None:
+def fits_the_paired_search(config: Config, candidates: int, text: str) -> None:
     """One batched env of every candidate's episodes (``text`` says how many candidates), a
     residual decided per stride, the policy's observation statistics its own."""
     hp, algo = config.hyperparams, config.algo
@@ -446,15 +446,15 @@ def _fits_ars(config: Config) -> None:
             f"got {hp.n_top}"
         )
     text = f"2 * hyperparams.n_directions ({hp.n_directions})"
-    _fits_the_paired_search(config, 2 * hp.n_directions, text)
+    fits_the_paired_search(config, 2 * hp.n_directions, text)
 
 
 def _fits_cmaes(config: Config) -> None:
     hp = config.hyperparams
-    _fits_the_paired_search(config, hp.popsize, f"hyperparams.popsize ({hp.popsize})")
+    fits_the_paired_search(config, hp.popsize, f"hyperparams.popsize ({hp.popsize})")
 
 
-_SEARCH = {
+SEARCH_HYPERPARAMS = {
     "episodes": at_least(1),
     "obs_clip": float_in(0.0, low_open=True),
     "features": list[Str] | None,
@@ -472,7 +472,7 @@ register(
             "n_directions": at_least(1),
             "n_top": at_least(1) | None,
             "noise_std": float_in(0.0, 1.0, low_open=True),
-            **_SEARCH,
+            **SEARCH_HYPERPARAMS,
         },
         check=_fits_ars,
     )
@@ -486,7 +486,7 @@ register(
         hyperparams={
             "popsize": at_least(2),
             "sigma0": float_in(0.0, 2.0, low_open=True),
-            **_SEARCH,
+            **SEARCH_HYPERPARAMS,
         },
         check=_fits_cmaes,
     )
