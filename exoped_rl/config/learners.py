@@ -54,8 +54,9 @@ class Learner:
         saved_keys: keys of a saved model's ``data`` that tell it is this learner's, all of
             them present; a learner derived from another names the other's keys and one of
             its own (``recognise``).
-        kind: ``off_policy`` (the warm-start keys apply), ``search`` (tick interface) or
-            ``on_policy``.
+        kind: ``on_policy``; ``off_policy`` (the warm-start keys apply); or ``search``
+            (trains on the tick interface, holding its action per stride itself, and its
+            residual starts from zero weights rather than a zeroed output layer).
         hyperparams: type and range of the constructor arguments we know, by name.
         policy_keys: the ``policy`` section's fields it takes besides the network.
         net_arch_keys: the keys of a ``policy.net_arch`` mapping (none: only a list).

@@ -1,5 +1,6 @@
 """The population searches: ARS and CMA-ES over a ``LinearResidualPolicy``, every candidate of
-a generation on the same training episodes (``algo: ars`` and ``algo: cmaes`` in a config).
+a generation on the same training episodes (``algo: ars`` and ``algo: cmaes`` in a config,
+registered at the end of this module: ``exoped_rl.config.learners``).
 
 A generation draws its candidates and ``episodes`` training seeds, runs every candidate on
 every seed side by side in the run's batched env (``paired_returns``), updates the search from
@@ -454,6 +455,7 @@ def _fits_cmaes(config: Config) -> None:
     fits_the_paired_search(config, hp.popsize, f"hyperparams.popsize ({hp.popsize})")
 
 
+#: Type and range of the arguments every paired search takes (``PairedSearch``).
 SEARCH_HYPERPARAMS = {
     "episodes": at_least(1),
     "obs_clip": float_in(0.0, low_open=True),
