@@ -299,7 +299,7 @@ def run(sizes: BatchSizes, memory: bool = False, reference: str | None = None) -
     try:
         values |= measure([sub_exoped, sub_walker])
         _progress("PPO training")
-        from exoped_rl.vec_env import ExopedVecEnv
+        from exoped_rl.train.vec_env import ExopedVecEnv
 
         batched = {n: ExopedVecEnv(EXOPED_ID, n, nthread=nthread) for n in PPO_N_ENVS}
         values |= measure(

@@ -188,8 +188,8 @@ def bare_physics_rate(dt: float, ticks: int = 300, n: int = 32) -> float:
 
 
 def measure(dt: float, episodes: int, heights: Sequence[float]) -> dict[str, Any]:
-    from exoped_rl.episodes import run_episodes
-    from exoped_rl.walk_tests import six_minute_walk, ten_metre_walk
+    from exoped_rl.evaluate.episodes import run_episodes
+    from exoped_rl.evaluate.walk_tests import six_minute_walk, ten_metre_walk
     from policies import make_baseline
 
     seeds = list(range(SEED, SEED + episodes))
@@ -264,7 +264,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.error(f"--dt must be in ({REFERENCE_DT}, 0.01] s, got {args.dt}")
     check_at_least(parser, 2, episodes=args.episodes)
     import exoped_env  # noqa: F401  (registers the ids)
-    from exoped_rl.walk_tests import DEFAULT_HEIGHTS
+    from exoped_rl.evaluate.walk_tests import DEFAULT_HEIGHTS
 
     text, _ = report(args.dt, args.episodes, args.heights or DEFAULT_HEIGHTS)
     publish(text, args.out)

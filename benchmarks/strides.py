@@ -24,7 +24,7 @@ import gymnasium as gym
 import numpy as np
 
 import exoped_env  # noqa: F401
-from exoped_rl.stride_policy import PerStride
+from exoped_rl.agents.stride_policy import PerStride
 from policies import make_baseline
 
 

@@ -1,6 +1,6 @@
 # Residual PPO on the obstacle course (ExopedObstacles-v2): the agent learns a correction of
 # the obstacle_aware baseline's actions; the env gets clip(baseline + 0.3 * agent, -1, 1),
-# 0.05 for the step time (exoped_rl/residual.py). Training starts from a gait that already
+# 0.05 for the step time (exoped_rl/agents/residual.py). Training starts from a gait that already
 # walks and crosses, so exploration costs few falls; the agent learns what the hand-written
 # landing rule misses.
 #   python train.py --config configs/ppo_obstacles_residual.yaml

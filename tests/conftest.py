@@ -67,7 +67,7 @@ def tiny_stride_run(tmp_path):
     from pathlib import Path
 
     from exoped_rl.config import load_config
-    from exoped_rl.training import train
+    from exoped_rl.train.training import train
 
     def make(*overrides: str) -> Path:
         root = Path(__file__).resolve().parent.parent

@@ -81,7 +81,7 @@ def _baseline(env_id: str, spec: str, per_stride: bool = False) -> str:
     envs = gym.make_vec(env_id, num_envs=3)
     policy = make_baseline(spec, envs)
     if per_stride:
-        from exoped_rl.stride_policy import PerStride
+        from exoped_rl.agents.stride_policy import PerStride
 
         policy = PerStride(policy, envs)
     digest = hashlib.sha256()

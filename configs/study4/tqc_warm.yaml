@@ -1,5 +1,5 @@
 # Study 4, round 2: study 3's TQC residual per stride with its start repaired
-# (exoped_rl.warm_start): the warm-up steps walk the library (zero residual plus noise of
+# (exoped_rl.train.warm_start): the warm-up steps walk the library (zero residual plus noise of
 # std 0.05) instead of uniform actions, the actor starts at a std of 0.1, and it waits
 # 1,000 gradient steps for the critic. Otherwise configs/study3/tqc_stride_residual.yaml.
 #   python train.py --config configs/study4/tqc_warm.yaml --set seed=1

@@ -7,7 +7,7 @@
 # observations and rewards with its default clips of 10 and the PPO gamma. The env kwargs are
 # the constructor defaults, which equal configs/env/*.yaml; override with --env-kwargs.
 # The zoo vectorises with DummyVecEnv (or --vec-env subproc): n_envs copies of the env, one
-# tick each, not the project's batched exoped_rl.vec_env.ExopedVecEnv.
+# tick each, not the project's batched exoped_rl.train.vec_env.ExopedVecEnv.
 Exoped-v2: &exoped-ppo
   n_envs: 16
   n_timesteps: !!float 1e6

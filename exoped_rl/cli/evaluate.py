@@ -20,7 +20,7 @@ x and y of the joints, per joint reference/measured angle, control signal and cu
 the paper's Figs. 14-21) into --out; --video adds videos/<policy>.mp4 of episode 0 (set
 MUJOCO_GL=egl on a headless machine).
 
-Clinical walk tests instead of episodes (exoped_rl/walk_tests.py, docs/walk_tests.md):
+Clinical walk tests instead of episodes (exoped_rl/evaluate/walk_tests.py, docs/walk_tests.md):
 --protocol 10mwt (10-metre walk test: speed over 2-12 m of a walk from standing) or 6mwt
 (six-minute walk test: distance, per minute, peak winding, time above 100 C, falls), for
 every patient of --heights x --bmis side by side in one vector env, at a constant speed
@@ -47,7 +47,7 @@ from pathlib import Path
 
 def add_episode_arguments(parser: argparse.ArgumentParser, episodes: int, what: str) -> None:
     """``--episodes`` (default ``episodes``), ``--seed`` and ``--max-episode-steps``: the
-    seeded episodes of evaluate.py and of the grid search (``scripts/grid_search.py``)."""
+    seeded episodes of evaluate.py and of the grid search (``exoped-gaits grid``)."""
     parser.add_argument("--episodes", type=int, default=episodes, help=what)
     parser.add_argument("--seed", type=int, default=0, help="seed of episode 0")
     parser.add_argument(
@@ -129,8 +129,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
 
-    from exoped_rl.evaluation import evaluate
-    from exoped_rl.loading import EvaluationError
+    from exoped_rl.agents.loading import EvaluationError
+    from exoped_rl.evaluate.evaluation import evaluate
 
     if args.protocol != "episodes":
         return _protocol(args, kwargs)
@@ -159,7 +159,7 @@ def main(argv: list[str] | None = None) -> int:
 
 def add_protocol_arguments(parser: argparse.ArgumentParser) -> None:
     """``--protocol`` and the walk tests' patients and settings."""
-    from exoped_rl import walk_tests as w
+    from exoped_rl.evaluate import walk_tests as w
 
     parser.add_argument(
         "--protocol",
@@ -216,9 +216,9 @@ def add_protocol_arguments(parser: argparse.ArgumentParser) -> None:
 
 def _protocol(args: argparse.Namespace, kwargs: dict | None) -> int:
     """Run ``args.protocol`` for the policies; print the table and the wall-clock."""
+    from exoped_rl.agents.loading import EvaluationError
     from exoped_rl.config.validation import ConfigError
-    from exoped_rl.loading import EvaluationError
-    from exoped_rl.walk_tests import evaluate_protocol
+    from exoped_rl.evaluate.walk_report import evaluate_protocol
 
     if args.protocol == "6mwt":
         settings = {"duration": args.duration}

@@ -1,11 +1,12 @@
 """The main job: train the default config on a short budget, evaluate it against the
 baselines and write the report with plots.
 
-    python scripts/main_job.py --config configs/main.yaml [--out results/main] [--set KEY=VALUE]
+    exoped-job --config configs/main.yaml [--out results/main] [--set KEY=VALUE]
 
 --set changes the training config (e.g. --set total_timesteps=20000 for a quick look). The
 run folder goes to <out>/runs/, the report (report.md, table, JSON, CSV, plots, videos) to
-<out>/report/. See exoped_rl.job for the job file.
+<out>/report/. See exoped_rl.studies.job for the job file. ``bash scripts/main.sh`` runs it
+after the paper's figures.
 
 Exit codes: 0 done, 1 bad input, 2 bad command line, 130 interrupted (resume the run with
 train.py --resume, then run evaluate.py on it).
@@ -35,12 +36,12 @@ def main(argv: list[str] | None = None) -> int:
         help="override a training config key",
     )
     args = parser.parse_args(argv)
-    command = [sys.executable, *sys.argv] if argv is None else ["scripts/main_job.py", *argv]
+    command = [sys.executable, *sys.argv] if argv is None else ["exoped-job", *argv]
 
+    from exoped_rl.agents.loading import EvaluationError
     from exoped_rl.config.validation import ConfigError
-    from exoped_rl.job import run_job
-    from exoped_rl.loading import EvaluationError
-    from exoped_rl.training import TrainingError, TrainingInterrupted, interrupt_on_sigterm
+    from exoped_rl.studies.job import run_job
+    from exoped_rl.train.training import TrainingError, TrainingInterrupted, interrupt_on_sigterm
 
     interrupt_on_sigterm()
     try:

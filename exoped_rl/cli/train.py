@@ -8,7 +8,7 @@
 ``hyperparams.*`` are keyword arguments of the SB3 algorithm's constructor (SB3's defaults
 for the rest; see ``exoped_rl.config.hyperparams``). The run folder (printed last) holds
 the resolved config, the command, package versions, checkpoints, TensorBoard logs and the
-final and best models; see ``exoped_rl.training``.
+final and best models; see ``exoped_rl.train.training``.
 
 Exit codes: 0 done, 1 bad input (the message names the key or file), 2 bad command line,
 130 interrupted (Ctrl-C or SIGTERM; a checkpoint was saved, resume with --resume).
@@ -55,7 +55,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
 
-    from exoped_rl.training import (
+    from exoped_rl.train.training import (
         TrainingError,
         TrainingInterrupted,
         interrupt_on_sigterm,

@@ -1,6 +1,6 @@
 """Learning from search: a policy fitted to the hindsight search's per-stride choices.
 
-On ``episodes`` training episodes the hindsight search (``exoped_rl.ceiling``: the
+On ``episodes`` training episodes the hindsight search (``exoped_rl.gaits.ceiling``: the
 cross-entropy method over one offset per stride on the base, replaying the episode) finds a
 good offset sequence. Replayed, each stride gives a label: the features the policy would
 see at its first tick and the offset the search chose. A ridge regression of the offsets on
@@ -17,7 +17,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from exoped_rl.ceiling import episode_returns, hindsight_search
+from exoped_rl.gaits.ceiling import episode_returns, hindsight_search
 from exoped_rl.search.policy import LinearResidualPolicy
 from policies import make_baseline
 

@@ -8,9 +8,9 @@ from typing import Any
 import numpy as np
 from stable_baselines3.common.vec_env import VecEnv
 
+from exoped_rl.agents.stride_policy import PerStride
 from exoped_rl.search.policy import LinearResidualPolicy, residual_actions
-from exoped_rl.stride_policy import PerStride
-from exoped_rl.vec_env import ExopedVecEnv
+from exoped_rl.train.vec_env import ExopedVecEnv
 
 
 class _Candidates:

@@ -2,9 +2,9 @@
 ``~/.ray`` is never read or written), and a host with loopback alone for a cluster.
 
 Ray 2.61 keeps a node on loopback only in its local-only mode, which refuses worker nodes
-(``exoped_rl/cluster/connection.py``); so a two-node cluster runs in a network namespace that
-the test makes with loopback as its only interface: its nodes take the address 127.0.0.1, and
-nothing of it can be reached from the machine's network. Where no namespace can be made (not
+(``exoped_rl/studies/cluster/connection.py``); so a two-node cluster runs in a network namespace
+that the test makes with loopback as its only interface: its nodes take the address 127.0.0.1,
+and nothing of it can be reached from the machine's network. Where no namespace can be made (not
 root, no ``ip``), the test that needs one is skipped with the reason.
 """
 

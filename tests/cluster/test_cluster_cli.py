@@ -6,23 +6,36 @@ import os
 
 import pytest
 
-import exoped_rl.study
+import exoped_rl.studies.heldout
 from exoped_rl.cli.study import main
 
 
 @pytest.mark.parametrize(
-    "argv",
+    ("argv", "expected"),
     [
-        ["--runs", "R", "--out", "O", "--episodes", "3"],  # as before the subcommands
-        ["report", "--runs", "R", "--out", "O", "--episodes", "3"],
-        ["report", "--runs=R", "--out", "O", "--episodes", "3"],
+        (["heldout", "--runs", "R", "--out", "O", "--episodes", "3"], ("R", "O", 3)),
+        (["heldout", "--runs=R", "--out=O", "--env", "Exoped-v2"], ("R", "O", 100)),
     ],
 )
-def test_the_report_over_run_folders_is_exoped_rl_study(monkeypatch, argv):
+def test_heldout_is_the_test_of_a_folder_of_runs(monkeypatch, tmp_path, argv, expected):
     seen = []
-    monkeypatch.setattr(exoped_rl.study, "main", lambda args: seen.append(list(args)) or 0)
+
+    def report_runs(runs, out, episodes, seed, env_ids, baselines):
+        seen.append((str(runs), str(out), episodes))
+        (tmp_path / "results.md").write_text("table\n")
+
+    monkeypatch.setattr(exoped_rl.studies.heldout, "report_runs", report_runs)
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "O").mkdir()
+    (tmp_path / "O" / "results.md").write_text("table\n")
     assert main(argv) == 0
-    assert seen == [argv[1:] if argv[0] == "report" else argv]
+    assert seen == [expected]
+
+
+def test_heldout_needs_runs_or_restate():
+    with pytest.raises(SystemExit) as stop:
+        main(["heldout", "--out", "O"])
+    assert stop.value.code == 2
 
 
 def test_a_bad_study_file_exits_1_naming_the_key(tmp_path, capsys):
@@ -49,7 +62,7 @@ def test_node_help_names_ray_start(capsys):
 def test_a_report_walks_again_only_what_changed(tmp_path):
     """The key of a task's test episodes: the same for the same files, seeds and baselines;
     another when a run's selected model, the test seeds or the baselines change."""
-    from exoped_rl.cluster.run import episodes_key
+    from exoped_rl.studies.cluster.run import episodes_key
 
     runs = []
     for name in ("r0", "r1"):
@@ -76,7 +89,7 @@ def test_a_report_walks_again_only_what_changed(tmp_path):
 
 
 def test_a_local_instance_is_set_up_for_loopback(monkeypatch):
-    from exoped_rl.cluster.connection import LOCAL_ONLY, prepare
+    from exoped_rl.studies.cluster.connection import LOCAL_ONLY, prepare
 
     monkeypatch.delenv(LOCAL_ONLY, raising=False)
     monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")

@@ -7,8 +7,8 @@ from pathlib import Path
 import pytest
 import yaml
 
-from exoped_rl.cluster.config import grid, load_study, load_sweep, study_overrides
 from exoped_rl.config.validation import ConfigError
+from exoped_rl.studies.cluster.config import grid, load_study, load_sweep, study_overrides
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = str(ROOT / "configs" / "smoke.yaml")
@@ -173,7 +173,7 @@ def test_a_bad_sweep_fails_naming_the_key(tmp_path, changes, message):
 
 def test_the_sweep_samplers_become_tune_domains(tmp_path):
     pytest.importorskip("ray.tune")
-    from exoped_rl.cluster.tune import search_space
+    from exoped_rl.studies.cluster.tune import search_space
 
     sweep = load_sweep(write(tmp_path, sweep_data()))
     space = search_space(sweep.space)

@@ -18,7 +18,7 @@ import pytest
 import yaml
 from ray_env import home_ray_state, is_loopback, listening, loopback_host, ray_env
 
-from exoped_rl.run_folder import list_checkpoints
+from exoped_rl.train.run_folder import list_checkpoints
 
 # the test drives exoped-study in subprocesses: it needs the cluster extra, not its import here
 if importlib.util.find_spec("ray") is None or importlib.util.find_spec("optuna") is None:

@@ -181,7 +181,7 @@ def test_sb3_ppo_learns_through_the_batched_vec_env_saves_loads_and_predicts(tmp
     from stable_baselines3 import PPO
     from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from exoped_rl.vec_env import ExopedVecEnv
+    from exoped_rl.train.vec_env import ExopedVecEnv
 
     venv = VecNormalize(VecMonitor(ExopedVecEnv("Exoped-v2", 8, max_episode_steps=50)))
     venv.seed(0)

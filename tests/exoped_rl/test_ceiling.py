@@ -1,11 +1,11 @@
-"""exoped_rl.ceiling: a hindsight search per episode over per-stride offsets on a base."""
+"""exoped_rl.gaits.ceiling: a hindsight search per episode over per-stride offsets on a base."""
 
 import gymnasium as gym
 import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401
-from exoped_rl.ceiling import episode_returns, hindsight_search
+from exoped_rl.gaits.ceiling import episode_returns, hindsight_search
 from policies import make_baseline
 
 KW = dict(max_episode_ticks=150)
@@ -52,7 +52,7 @@ def test_the_fine_librarys_return_for_a_command_is_the_episode_return_under_it()
     """The return computed from a command-free episode for command v is the return of the
     same gait in an env whose command is held at v (the same ticks; the terms summed in
     another order: 1e-9 for returns below 1e3)."""
-    from exoped_rl.fine_library import returns_by_command
+    from exoped_rl.gaits.gait_library import returns_by_command
 
     gait, v, ticks = (0.6, 0.06, 1.0), 0.2, 300
     returns, speeds, walked = returns_by_command(1.75, [gait], [0.15, v], ticks)
@@ -72,14 +72,14 @@ def test_the_fine_librarys_return_for_a_command_is_the_episode_return_under_it()
 
 
 def test_the_fine_library_keeps_the_best_gait_of_each_band():
-    from exoped_rl import fine_library
+    from exoped_rl.gaits import gait_library
 
     gaits = [(0.6, 0.06, 1.0), (0.3, 0.06, 2.0)]
-    library = fine_library.build(ticks=150, gaits=gaits)
+    library = gait_library.build(ticks=150, gaits=gaits)
     assert len(library["gaits"]) == 7 and len(library["gaits"][0]) == 10  # a stop, 9 speeds
     row = library["gaits"][0]
-    returns, _, _ = fine_library.returns_by_command(
-        sum(library["height_bands"][0]) / 2, gaits, fine_library.SPEED_CENTRES, 150
+    returns, _, _ = gait_library.returns_by_command(
+        sum(library["height_bands"][0]) / 2, gaits, gait_library.SPEED_CENTRES, 150
     )
     for j, chosen in enumerate(row):
         assert chosen["return"] == returns[:, j].max()
@@ -90,10 +90,10 @@ def test_obstacle_aware_walks_over_another_library_file(tmp_path):
     on the obstacle task); ``library`` with another ``over`` is refused, naming both."""
     import json
 
-    from exoped_rl import fine_library
+    from exoped_rl.gaits import gait_library
 
     path = tmp_path / "library.json"
-    path.write_text(json.dumps(fine_library.build(ticks=60, gaits=[(0.5, 0.06, 1.2)])))
+    path.write_text(json.dumps(gait_library.build(ticks=60, gaits=[(0.5, 0.06, 1.2)])))
     env = gym.make("ExopedObstacles-v2")
     aware = make_baseline(f"obstacle_aware:library={path}", env)
     from policies.baselines import load_gait_library

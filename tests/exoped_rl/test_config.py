@@ -56,7 +56,7 @@ def test_the_requested_configs_exist():
 
 
 def test_main_job_config_validates():
-    from exoped_rl.job import load_job
+    from exoped_rl.studies.job import load_job
 
     job = load_job(CONFIGS / "main.yaml")
     config = load_config(CONFIGS / job.train.config, settings=job.train.overrides)
@@ -187,7 +187,7 @@ def test_schema_fields_are_constructor_arguments_of_sb3():
 
 @pytest.mark.parametrize("algo", ["ppo", "sac", "td3", "tqc", "crossq"])
 def test_unset_hyperparameters_are_sb3s_defaults(algo):
-    from exoped_rl.algorithms import ALGORITHMS, algorithm_kwargs
+    from exoped_rl.train.algorithms import ALGORITHMS, algorithm_kwargs
 
     config = config_from_dict({"algo": algo, "total_timesteps": 10, "env": {"n_envs": 64}})
     defaults = {
@@ -227,7 +227,7 @@ def test_python_only_arguments_are_refused():
 
 
 def test_arguments_without_our_range_pass_through_checked_by_their_annotation():
-    from exoped_rl.algorithms import algorithm_kwargs
+    from exoped_rl.train.algorithms import algorithm_kwargs
 
     data = {"algo": "sac", "total_timesteps": 10}
     config = config_from_dict(
@@ -253,7 +253,7 @@ def test_train_frequency_number_or_pair():
 def test_learning_rate_schedule_and_action_noise_become_sb3_objects():
     from stable_baselines3.common.noise import OrnsteinUhlenbeckActionNoise
 
-    from exoped_rl.algorithms import LinearSchedule, algorithm_kwargs
+    from exoped_rl.train.algorithms import LinearSchedule, algorithm_kwargs
 
     noise = {"kind": "ornstein_uhlenbeck", "sigma": 0.2}
     config = config_from_dict(

@@ -11,11 +11,11 @@ from typing import Any
 
 import pytest
 
-from exoped_rl.algorithms import ALGORITHMS, algorithm_kwargs
 from exoped_rl.config import config_from_dict, load_config, resolved, with_env_kwargs
 from exoped_rl.config.env_kwargs import env_parameters, resolved_env_kwargs
 from exoped_rl.config.sources import dump_yaml, load_yaml
-from exoped_rl.job import load_job
+from exoped_rl.studies.job import load_job
+from exoped_rl.train.algorithms import ALGORITHMS, algorithm_kwargs
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ROOT / "configs"

@@ -1,4 +1,4 @@
-"""Tests of exoped_rl.evaluation, exoped_rl.grid and the evaluate.py / grid_search.py
+"""Tests of exoped_rl.evaluate.evaluation, exoped_rl.gaits.grid and the evaluate.py / grid_search.py
 command lines: determinism, metrics, files, plots, bad input."""
 
 from __future__ import annotations
@@ -15,12 +15,12 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401
+from exoped_rl.agents.loading import EvaluationError, detect_algorithm
 from exoped_rl.cli import evaluate as evaluate_cli
 from exoped_rl.config import load_config
-from exoped_rl.episodes import METRICS, run_episode
-from exoped_rl.evaluation import evaluate, format_table
-from exoped_rl.grid import grid_search, parse_values, policy_spec
-from exoped_rl.loading import EvaluationError, detect_algorithm
+from exoped_rl.evaluate.episodes import METRICS, run_episode
+from exoped_rl.evaluate.evaluation import evaluate, format_table
+from exoped_rl.gaits.grid import grid_search, parse_values, policy_spec
 from policies import make_baseline
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,7 +30,7 @@ SHORT = 40  # ticks per episode in these tests
 @pytest.fixture(scope="module")
 def run_dir(tmp_path_factory) -> Path:
     """A tiny trained PPO run on Exoped-v2 (library call, a few seconds)."""
-    from exoped_rl.training import train
+    from exoped_rl.train.training import train
 
     config = load_config(
         ROOT / "configs" / "smoke.yaml",
@@ -342,8 +342,10 @@ def test_grid_search_refuses_cells_outside_the_action_ranges():
 
 @pytest.mark.slow
 def test_grid_search_cli_writes_the_best_gait(tmp_path):
+    gaits = str(Path(sys.executable).with_name("exoped-gaits"))  # the installed command
     done = _cli(
-        "scripts/grid_search.py",
+        gaits,
+        "grid",
         "--env",
         "Exoped-v2",
         "--step-length",
@@ -364,5 +366,5 @@ def test_grid_search_cli_writes_the_best_gait(tmp_path):
     assert len(data["cells"]) == 2 and data["best"]["policy"] in done.stdout
     assert data["best"] in data["cells"] and data["objective"] == "return"
     assert "git_commit" in data["versions"] or "python" in data["versions"]
-    bad = _cli("scripts/grid_search.py", "--step-length", "x", "--out", str(tmp_path))
+    bad = _cli(gaits, "grid", "--step-length", "x", "--out", str(tmp_path))
     assert bad.returncode == 1 and "grid values" in bad.stderr

@@ -12,7 +12,7 @@ from pathlib import Path
 
 import pytest
 
-from exoped_rl import fine_library, gait_library, walk_library
+from exoped_rl.gaits import distance_gait, gait_library, speed_matched_library
 
 DATA = Path(__file__).resolve().parents[2] / "policies" / "data"
 
@@ -26,15 +26,15 @@ def _middle(band: list[float]) -> float:
 
 
 def test_the_gait_librarys_first_entry_is_its_build_again():
-    """``gait_library.json`` (``python -m exoped_rl.fine_library``): height band 0, speed band
+    """``gait_library.json`` (``exoped-gaits library gait_library``): height band 0, speed band
     0, its gait's return under the band's command and its speed."""
     table = _table("gait_library.json")
     stored = table["gaits"][0][0]
     height = _middle(table["height_bands"][0])
     command = _middle(table["speed_bands"][0])
     # the grid's step lengths are a 1.75 m pilot's: walk every one with the stored Hs and ts
-    gaits = [(L, stored["clearance"], stored["step_time"]) for L in fine_library.STEP_LENGTHS]
-    returns, speeds, walked = fine_library.returns_by_command(height, gaits, [command])
+    gaits = [(L, stored["clearance"], stored["step_time"]) for L in gait_library.STEP_LENGTHS]
+    returns, speeds, walked = gait_library.returns_by_command(height, gaits, [command])
     (row,) = [i for i, w in enumerate(walked) if w[0] == stored["step_length"]]
     # The table was built at commit 5f25ab5. Today's code walks its gaits with arithmetic that
     # differs in the last bits (the return by 1 ulp, the speed by 2e-16 relative, measured):
@@ -46,30 +46,32 @@ def test_the_gait_librarys_first_entry_is_its_build_again():
 
 
 def test_the_speed_matched_librarys_first_entry_is_its_build_again():
-    """``speed_matched_library.json`` (``python scripts/build_gait_library.py``): height band 0,
-    speed band 0, its gait measured as the build measures every gait of the grid."""
+    """``speed_matched_library.json`` (``exoped-gaits library speed_matched_library``): height
+    band 0, speed band 0, its gait measured as the build measures every gait of the grid."""
     table = _table("speed_matched_library.json")
     stored = table["gaits"][0][0]
     height = _middle(table["height_bands"][0])
     grid = list(
         itertools.product(
-            gait_library.STEP_LENGTHS, gait_library.CLEARANCES, gait_library.STEP_TIMES
+            speed_matched_library.STEP_LENGTHS,
+            speed_matched_library.CLEARANCES,
+            speed_matched_library.STEP_TIMES,
         )
     )
     gait = (stored["step_length"], stored["clearance"], stored["step_time"])
-    (measured,) = gait_library.evaluate_grid(height, [gait], seed=grid.index(gait))
+    (measured,) = speed_matched_library.evaluate_grid(height, [gait], seed=grid.index(gait))
     for key in ("speed", "torque_ratio", "energy", "fell"):
         assert measured[key] == stored[key], key
 
 
 @pytest.mark.slow
 def test_the_distance_gaits_first_entry_is_its_build_again():
-    """``distance_gait.json`` (``python -m exoped_rl.walk_library``): height band 0, its
+    """``distance_gait.json`` (``exoped-gaits library distance_gait``): height band 0, its
     six-minute walk test."""
     table = _table("distance_gait.json")
     (stored,) = table["gaits"][0]
     height = _middle(table["height_bands"][0])
-    gaits = [(L, stored["clearance"], stored["step_time"]) for L in walk_library.STEP_LENGTHS]
-    walked = walk_library.walk_distances(height, gaits)
+    gaits = [(L, stored["clearance"], stored["step_time"]) for L in distance_gait.STEP_LENGTHS]
+    walked = distance_gait.walk_distances(height, gaits)
     (same,) = [w for w in walked if w["step_length"] == stored["step_length"]]
     assert same == stored

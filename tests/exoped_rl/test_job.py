@@ -1,4 +1,4 @@
-"""Tests of exoped_rl.job's job file: strict pydantic sections, as the training configs."""
+"""Tests of exoped_rl.studies.job's job file: strict pydantic sections, as the training configs."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import yaml
 
 from exoped_rl.config import load_config
 from exoped_rl.config.validation import ConfigError
-from exoped_rl.job import JobConfig, JobEvaluate, JobTrain, load_job
+from exoped_rl.studies.job import JobConfig, JobEvaluate, JobTrain, load_job
 
 MAIN = Path(__file__).resolve().parents[2] / "configs" / "main.yaml"
 

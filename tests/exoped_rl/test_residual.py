@@ -1,4 +1,4 @@
-"""Tests of exoped_rl.residual: a learned correction on top of a baseline's actions."""
+"""Tests of exoped_rl.agents.residual: a learned correction on top of a baseline's actions."""
 
 from __future__ import annotations
 
@@ -9,12 +9,12 @@ import numpy as np
 import pytest
 
 import exoped_env  # noqa: F401  (registers the ids)
+from exoped_rl.agents.loading import load_model
+from exoped_rl.agents.residual import ResidualAction, ResidualPolicy, check_scale, compose
 from exoped_rl.config import config_from_dict, load_config
 from exoped_rl.config.validation import ConfigError
-from exoped_rl.episodes import run_episode
-from exoped_rl.evaluation import evaluate
-from exoped_rl.loading import load_model
-from exoped_rl.residual import ResidualAction, ResidualPolicy, check_scale, compose
+from exoped_rl.evaluate.episodes import run_episode
+from exoped_rl.evaluate.evaluation import evaluate
 from policies import make_baseline
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -134,7 +134,7 @@ def test_a_baseline_that_does_not_fit_the_env_fails_at_load(tmp_path):
 def test_a_residual_run_is_evaluated_through_its_baseline(tmp_path):
     """Train a few steps as a residual, evaluate the run folder: notes say so, and the
     evaluated policy is the baseline plus the model's correction."""
-    from exoped_rl.training import train
+    from exoped_rl.train.training import train
 
     config = load_config(
         ROOT / "configs" / "smoke.yaml",

@@ -5,12 +5,12 @@ import numpy as np
 import pytest
 from stable_baselines3.common.callbacks import BaseCallback
 
-from exoped_rl.algorithms import make_vec_env
 from exoped_rl.config import config_from_dict
 from exoped_rl.config.validation import ConfigError
 from exoped_rl.search import PairedARS, PairedCMAES, ars_step, exoped_vec_env, paired_returns
-from exoped_rl.training import TrainingInterrupted, resume, train
-from exoped_rl.vec_env import ExopedVecEnv
+from exoped_rl.train.algorithms import make_vec_env
+from exoped_rl.train.training import TrainingInterrupted, resume, train
+from exoped_rl.train.vec_env import ExopedVecEnv
 from policies import make_baseline
 
 TICKS = 150  # episodes of 3 s: a few strides each
@@ -184,10 +184,10 @@ def test_a_run_killed_mid_generation_resumes_to_the_unkilled_result(tmp_path, al
 def test_a_trained_run_evaluates_as_its_candidate_walked(tmp_path):
     # the run folder through the evaluation's loading (per-stride holding, the residual over
     # its baseline) returns what the search's own rollout of the same parameters returns
-    from exoped_rl.envs import make_env
-    from exoped_rl.episodes import run_episodes
-    from exoped_rl.evaluation import policy_on
-    from exoped_rl.loading import resolve_policy
+    from exoped_rl.agents.loading import resolve_policy
+    from exoped_rl.evaluate.episodes import run_episodes
+    from exoped_rl.evaluate.evaluation import policy_on
+    from exoped_rl.train.envs import make_env
 
     config = _config(n_directions=1, episodes=2, total_timesteps=2 * 2 * 2 * TICKS)
     run = train(config, tmp_path, command=["test"])
@@ -212,7 +212,7 @@ def test_a_trained_run_evaluates_as_its_candidate_walked(tmp_path):
 
 
 def test_the_labels_replay_the_hindsight_search_s_best_episode():
-    from exoped_rl.ceiling import hindsight_search
+    from exoped_rl.gaits.ceiling import hindsight_search
     from exoped_rl.search.from_search import stride_labels
 
     kwargs = {"max_episode_ticks": TICKS}

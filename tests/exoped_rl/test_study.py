@@ -10,17 +10,14 @@ import pytest
 from scipy import stats as scipy_stats
 
 import exoped_env  # noqa: F401
-from exoped_rl.episodes import METRICS, EpisodeResult
-from exoped_rl.loading import EvaluationError, resolve_policy
-from exoped_rl.study import (
-    evaluate_task,
+from exoped_rl.agents.loading import EvaluationError, resolve_policy
+from exoped_rl.evaluate.episodes import METRICS, EpisodeResult
+from exoped_rl.evaluate.statistics import (
     improvement_interval_over_episodes,
-    learner_label,
     probability_of_improvement,
-    read_curve,
-    restate,
     statistics,
 )
+from exoped_rl.studies.heldout import evaluate_task, learner_label, read_curve, restate
 
 
 def _episodes(returns: np.ndarray) -> list[list[EpisodeResult]]:
@@ -135,7 +132,7 @@ def test_the_study_evaluates_a_stride_residual_run_as_evaluate_does(tmp_path, ti
     """A run trained per stride as a residual on the library: the study drives the tick
     interface through the residual and asks once per stride, as ``evaluate()`` does, so the
     two give the same episodes (the same computation: exactly); the label is the learner's."""
-    from exoped_rl.evaluation import evaluate
+    from exoped_rl.evaluate.evaluation import evaluate
 
     run = tiny_stride_run("env.residual={base: gait_library, scale: 0.3}")
     assert learner_label([run]) == "PPO"
@@ -159,8 +156,8 @@ def test_the_study_evaluates_a_stride_residual_run_as_evaluate_does(tmp_path, ti
 def test_the_pretrained_policy_of_each_task_loads_by_name_and_acts(env_id):
     """Study 4's selected run of each task, trained per stride: by name on the plain env,
     asked once per stride (``policy_on``), its actions in the env's action space."""
-    from exoped_rl.evaluation import policy_on
-    from exoped_rl.stride_policy import PerStride
+    from exoped_rl.agents.stride_policy import PerStride
+    from exoped_rl.evaluate.evaluation import policy_on
 
     env = gym.make(env_id)
     loaded = resolve_policy(f"pretrained:{env_id}", env, env_id)
@@ -184,8 +181,8 @@ def test_the_pretrained_policy_walks_its_study_runs_first_test_episode_again(env
     walks the return the study recorded for that run, bit for bit (the same computation)."""
     from pathlib import Path
 
-    from exoped_rl.episodes import run_episodes
-    from exoped_rl.evaluation import load_policies, policy_on
+    from exoped_rl.evaluate.episodes import run_episodes
+    from exoped_rl.evaluate.evaluation import load_policies, policy_on
 
     provenance = json.loads((exoped_env_pretrained() / env_id / "provenance.json").read_text())
     report = Path(provenance["runs"].replace("/runs/", "/report/")) / "study.json"
@@ -204,6 +201,6 @@ def test_the_pretrained_policy_walks_its_study_runs_first_test_episode_again(env
 
 
 def exoped_env_pretrained():
-    from exoped_rl.loading import PRETRAINED
+    from exoped_rl.agents.loading import PRETRAINED
 
     return PRETRAINED

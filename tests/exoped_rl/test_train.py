@@ -1,4 +1,4 @@
-"""Tests of exoped_rl.training, train.py and the main job: train, resume and evaluate every
+"""Tests of exoped_rl.train.training, train.py and the main job: train, resume and evaluate every
 algorithm through the command lines; interruptions; bad input."""
 
 from __future__ import annotations
@@ -21,8 +21,8 @@ from exoped_rl.cli import evaluate as evaluate_cli
 from exoped_rl.cli import job as job_cli
 from exoped_rl.config import load_config
 from exoped_rl.config.validation import ConfigError
-from exoped_rl.run_folder import list_checkpoints
-from exoped_rl.training import TrainingError, TrainingInterrupted, resume, train
+from exoped_rl.train.run_folder import list_checkpoints
+from exoped_rl.train.training import TrainingError, TrainingInterrupted, resume, train
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "configs" / "smoke.yaml"
@@ -288,7 +288,7 @@ def test_main_job_trains_then_reports(tmp_path, run_main):
             }
         )
     )
-    done = _cli("scripts/main_job.py", "--config", str(job))
+    done = _cli(str(Path(sys.executable).with_name("exoped-job")), "--config", str(job))
     assert done.returncode == 0, done.stderr
     report = tmp_path / "main" / "report"
     assert (report / "report.md").is_file() and (report / "plots" / "gait_parameters.png").is_file()
@@ -330,7 +330,7 @@ def test_validation_episodes_are_one_per_seed_like_the_held_out_evaluation(vec_e
     import numpy as np
     from stable_baselines3.common.vec_env import VecNormalize
 
-    from exoped_rl.training import make_eval_env
+    from exoped_rl.train.training import make_eval_env
 
     config = load_config(
         SMOKE, ["train.eval_episodes=3", "train.eval_seed=1000", f"env.vec_env={vec_env}"]

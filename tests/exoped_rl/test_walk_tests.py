@@ -1,6 +1,7 @@
-"""Tests of exoped_rl.walk_tests and ``evaluate.py --protocol``: the 10MWT and 6MWT numbers of
-a constant gait equal what a hand-logged single-env episode gives, falls and unfinished walks
-are flagged, bad arguments name the parameter and its range, the command line runs."""
+"""Tests of exoped_rl.evaluate.walk_tests and ``evaluate.py --protocol``: the 10MWT and 6MWT
+numbers of a constant gait equal what a hand-logged single-env episode gives, falls and
+unfinished walks are flagged, bad arguments name the parameter and its range, the command line
+runs."""
 
 from __future__ import annotations
 
@@ -19,7 +20,7 @@ import exoped_env  # noqa: F401
 from exoped_env.envs.exoped import PILOT_HEIGHT_RANGE
 from exoped_env.tasks.command import SpeedCommand
 from exoped_rl.cli import evaluate as evaluate_cli
-from exoped_rl.walk_tests import (
+from exoped_rl.evaluate.walk_tests import (
     CLINICAL_REFERENCES,
     passing_time,
     run_protocol,

@@ -1,4 +1,4 @@
-"""The off-policy start repairs (exoped_rl.warm_start): a warm-up on the base, the actor's
+"""The off-policy start repairs (exoped_rl.train.warm_start): a warm-up on the base, the actor's
 initial std, the actor staged after the critic; configs name what does not apply."""
 
 import copy
@@ -7,9 +7,9 @@ import numpy as np
 import pytest
 import torch
 
-from exoped_rl.algorithms import build_model, make_vec_env
 from exoped_rl.config import config_from_dict
 from exoped_rl.config.validation import ConfigError
+from exoped_rl.train.algorithms import build_model, make_vec_env
 
 
 def _config(**hyperparams):

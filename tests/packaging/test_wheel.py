@@ -340,7 +340,7 @@ import json, sys
 from pathlib import Path
 from exoped_rl.config import load_config
 from exoped_rl.config.sources import shipped_configs
-from exoped_rl.job import load_job
+from exoped_rl.studies.job import load_job
 
 venv = Path(sys.argv[1]).resolve()
 root = shipped_configs()

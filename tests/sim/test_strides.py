@@ -208,7 +208,7 @@ class _Linear:
 def test_a_stride_policy_on_the_tick_interface_runs_the_stride_interfaces_ticks():
     """PerStride asks the policy at each stride's first tick and holds its action: a tick
     env then runs what the stride env runs, stride for stride, across episodes."""
-    from exoped_rl.stride_policy import PerStride
+    from exoped_rl.agents.stride_policy import PerStride
 
     kw = dict(max_episode_ticks=150, **KW)
     stride = gym.make("Exoped-v2", decision="stride", **kw)
@@ -240,8 +240,8 @@ def test_a_stride_policy_evaluates_on_the_plain_env_with_its_stride_return(
     """evaluate() runs a run trained per stride on the tick interface through PerStride: its
     episode returns are those of the stride interface (the same ticks, summed in another
     grouping: equal to 1e-9 for returns below 1e3)."""
-    from exoped_rl.evaluation import evaluate
-    from exoped_rl.loading import load_model
+    from exoped_rl.agents.loading import load_model
+    from exoped_rl.evaluate.evaluation import evaluate
 
     run = tiny_stride_run()
     result = evaluate([str(run)], "Exoped-v2", 2, tmp_path / "eval", plots=False)
@@ -265,7 +265,7 @@ def test_a_stride_policy_evaluates_on_the_plain_env_with_its_stride_return(
 
 
 def test_sb3s_vec_env_steps_strides_and_reports_the_ticks():
-    from exoped_rl.vec_env import ExopedVecEnv
+    from exoped_rl.train.vec_env import ExopedVecEnv
 
     venv = ExopedVecEnv("Exoped-v2", 3, {"decision": "stride", "max_episode_ticks": 120})
     venv.seed(4)
