@@ -194,7 +194,7 @@ def load_model(model_path: Path, observation_shape: tuple[int, ...]) -> Normaliz
     return NormalizedModel(model, normalizer)
 
 
-PRETRAINED = Path(__file__).resolve().parent.parent / "policies" / "pretrained"
+PRETRAINED = Path(__file__).resolve().parents[2] / "policies" / "pretrained"
 
 #: Ids no longer registered, each with the id that replaced it: a run trained on one evaluates
 #: on its successor (the same observation and action spaces; the dynamics differ).

@@ -25,51 +25,27 @@ VECNORMALIZE_SUFFIX = "_vecnormalize.pkl"
 _CHECKPOINT = re.compile(r"step_(\d+)")
 
 
+def _inside(name: str) -> property:
+    """A property: ``root / name``."""
+    return property(lambda self: self.root / name, doc=f"``<run folder>/{name}``")
+
+
 @dataclasses.dataclass(frozen=True)
 class RunPaths:
     """The files of one run folder."""
 
     root: Path
 
-    @property
-    def config(self) -> Path:
-        return self.root / "config.yaml"
-
-    @property
-    def command(self) -> Path:
-        return self.root / "command.txt"
-
-    @property
-    def versions(self) -> Path:
-        return self.root / "versions.json"
-
-    @property
-    def status(self) -> Path:
-        return self.root / "status.json"
-
-    @property
-    def final_model(self) -> Path:
-        return self.root / "final_model.zip"
-
-    @property
-    def best_model(self) -> Path:
-        return self.root / "best_model.zip"
-
-    @property
-    def best(self) -> Path:
-        return self.root / "best.json"
-
-    @property
-    def checkpoints(self) -> Path:
-        return self.root / "checkpoints"
-
-    @property
-    def eval(self) -> Path:
-        return self.root / "eval"
-
-    @property
-    def tensorboard(self) -> Path:
-        return self.root / "tb"
+    config = _inside("config.yaml")
+    command = _inside("command.txt")
+    versions = _inside("versions.json")
+    status = _inside("status.json")
+    final_model = _inside("final_model.zip")
+    best_model = _inside("best_model.zip")
+    best = _inside("best.json")
+    checkpoints = _inside("checkpoints")
+    eval = _inside("eval")
+    tensorboard = _inside("tb")
 
 
 def vecnormalize_path(model_path: Path) -> Path:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pytest
@@ -101,6 +102,33 @@ def test_the_shipped_example_study_and_sweep_load():
     assert {p.env_id for p in points} == {"Exoped-v2"}
 
 
+def test_study3s_pilots_and_runs_are_study_files():
+    """The pilots and runs of study 3 (once scripts of their own) are study files of the one
+    scheduler: each task's changes of the configs are the entries' overrides."""
+    studies = ROOT / "configs" / "studies"
+    pilot = grid(load_study(studies / "study3_pilot_level.yaml"))
+    assert [p.label for p in pilot] == [
+        "ppo_stride",
+        "sac_stride_residual",
+        "ppo_stride_residual",
+        "ppo_tick_residual",
+        "tqc_stride_residual",
+        "crossq_stride_residual",
+    ]
+    obstacles = grid(load_study(studies / "study3_pilot_obstacles.yaml"))
+    for p in obstacles:
+        assert "env.kwargs_file=../env/exoped_obstacles.yaml" in p.overrides
+        assert ("env.residual.base=obstacle_aware" in p.overrides) == ("residual" in p.label)
+    walk = {p.label: p for p in grid(load_study(studies / "study3_pilot_walk_test.yaml"))}
+    assert "train.eval_freq=1000" in walk["tqc_stride_residual"].overrides
+    assert "train.eval_freq=3072" in walk["ppo_stride_residual"].overrides
+    assert all("train.eval_episodes=5" in p.overrides for p in walk.values())
+    runs = grid(load_study(studies / "study3_walk_test.yaml"))
+    assert [p.seed for p in runs] == [0, 1, 2, 3, 4]
+    assert {p.label for p in runs} == {"tqc_stride_residual_distance"}
+    assert "env.kwargs.heat_weight=0" in runs[0].overrides
+
+
 @pytest.mark.parametrize(
     ("changes", "message"),
     [
@@ -181,3 +209,39 @@ def test_the_sweep_samplers_become_tune_domains(tmp_path):
     assert space["hyperparams.n_epochs"].upper == 4  # randint's high end included
     assert space["hyperparams.learning_rate"].lower == pytest.approx(1e-5)
     assert space["policy.activation_fn"].categories == ["tanh", "relu"]
+
+
+def test_keep_copies_the_finished_runs_small_outputs(tmp_path, monkeypatch):
+    """``exoped-study keep``: each finished run of the grid into <into>/<env id>/<label>_s<seed>/,
+    only ``KEPT`` of it, the command's paths relative to the working folder; unfinished runs
+    are not kept."""
+    from exoped_rl.cli.study import main
+    from exoped_rl.studies.keep import KEPT
+
+    monkeypatch.chdir(tmp_path)
+    path = write(tmp_path, study_data(seeds=[0, 1]))
+    study = load_study(path)
+    for seed, state in ((0, "complete"), (1, "running")):
+        run = Path(study.out) / "runs" / "smoke" / f"Exoped-v2_ppo_s{seed}_x"
+        (run / "eval").mkdir(parents=True)
+        (run / "checkpoints").mkdir()
+        (run / "config.yaml").write_text(yaml.safe_dump({"env": {"id": "Exoped-v2"}, "seed": seed}))
+        status = {"state": state, "num_timesteps": 2048, "total_timesteps": 2048}
+        (run / "status.json").write_text(json.dumps(status))
+        (run / "command.txt").write_text(f"{tmp_path}/train.py --config x\n")
+        (run / "best_model.zip").write_bytes(b"model")
+        (run / "eval" / "curve.csv").write_text("step\n")
+        (run / "replay_buffer.pkl").write_bytes(b"large")
+    assert main(["keep", str(path), "--into", "kept"]) == 0
+    kept = tmp_path / "kept" / "Exoped-v2"
+    assert [p.name for p in kept.iterdir()] == ["smoke_s0"]
+    files = {p.relative_to(kept / "smoke_s0").as_posix() for p in kept.rglob("*") if p.is_file()}
+    assert files == {
+        "config.yaml",
+        "status.json",
+        "command.txt",
+        "best_model.zip",
+        "eval/curve.csv",
+    }
+    assert files <= set(KEPT)
+    assert (kept / "smoke_s0" / "command.txt").read_text() == "train.py --config x\n"

@@ -7,7 +7,7 @@ import reproduce_paper
 from exoped_env.core.body import leg_lengths
 from exoped_env.core.experiments import EXPERIMENT_2, params_at
 from exoped_env.core.gait import GaitGenerator
-from exoped_rl import paper
+from exoped_rl.paper import experiments as paper
 
 
 def test_fig10_and_fig11_end_on_their_targets():

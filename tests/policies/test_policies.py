@@ -17,7 +17,7 @@ from exoped_env.core.actions import ActionMap
 from exoped_env.core.experiments import EXPERIMENT_1, EXPERIMENT_2, params_at
 from exoped_env.core.gait import GaitGenerator
 from exoped_env.sim.observations import N_BASE_OBS
-from exoped_rl import paper
+from exoped_rl.paper import experiments as paper
 from policies import BASELINES, make_baseline, parse_baseline
 from policies.baselines import (
     ANKLE_SCALE,
