@@ -19,7 +19,7 @@ normalize:
 policy:
   net_arch: {pi: [128, 128], vf: [128, 128]}
   activation_fn: tanh
-  log_std_init: -1.0       # std 0.37 of the residual at the start
+  log_std_init: -1.0       # std 0.37 of the actions at the start (action units)
 hyperparams:
   learning_rate: 3.0e-4
   n_steps: 64              # x 16 envs: 1024 strides per rollout

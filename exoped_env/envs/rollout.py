@@ -1,12 +1,15 @@
 """The one episode loop: reset an env with a seed, step it with a policy until its episodes end.
 
 Every driver of the envs runs its episodes through ``rollout``: evaluation and the grid
-searches (``exoped_rl.episodes``), the gait library's build and the paper's simulated
-experiments (``exoped_rl.paper``). It takes a single env (``gym.make``) or an Exoped vector
-env (``gym.make_vec``) and hands every step to an observer as a ``Step`` of ``(N, ...)``
-arrays, a single env's values with a leading axis of one, so that one observer serves both.
-The policy sees the observations as the env gives them: one ``(n_obs,)`` observation from a
-single env, a batch ``(N, n_obs)`` from a vector env.
+search (``exoped_rl.evaluate.episodes``), the walk tests, the gait tables' builds, the
+hindsight ceiling and the other searches of ``exoped_rl.gaits``, and the paper's simulated
+experiments (``exoped_rl.paper.experiments``). Training steps its SB3 ``VecEnv`` itself (SB3's
+own loops, and the paired episodes of ``exoped_rl.search.rollout``): that env is the learner's,
+wrapped (normalisation, residual), with SB3's interface. ``rollout`` takes a single env
+(``gym.make``) or an Exoped vector env (``gym.make_vec``) and hands every step to an observer
+as a ``Step`` of ``(N, ...)`` arrays, a single env's values with a leading axis of one, so
+that one observer serves both. The policy sees the observations as the env gives them: one
+``(n_obs,)`` observation from a single env, a batch ``(N, n_obs)`` from a vector env.
 """
 
 from __future__ import annotations

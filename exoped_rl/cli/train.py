@@ -1,4 +1,5 @@
-"""Train PPO, SAC, TD3, TQC or CrossQ on an Exoped env from a YAML config, or resume a run.
+"""Train a learner (PPO, SAC, TD3, TQC, CrossQ, ARS or CMA-ES) on an Exoped env from a YAML
+config, or resume a run.
 
     python train.py --config configs/ppo_exoped.yaml [--set KEY=VALUE ...] [--out runs]
     python train.py --resume runs/Exoped-v2_ppo_s0_20250101-120000 [--set total_timesteps=N]

@@ -13,7 +13,6 @@ from exoped_env.core.gait_params import GaitParams
 from exoped_env.envs.exoped import ExopedEnv
 from exoped_env.envs.rollout import Step, rollout
 
-TERMS = ("progress", "smoothness", "effort", "heat", "overload", "slip", "fall")
 #: ``policy(tick, rng) -> action``
 Policy = Callable[[int, np.random.Generator], np.ndarray]
 
@@ -22,10 +21,10 @@ def run(
     env: ExopedEnv, policy: Policy, ticks: int = 1000, seed: int = 0
 ) -> tuple[float, dict[str, float], int, float, float]:
     """One episode of ``env`` from ``reset(seed)`` driven by ``policy`` for at most ``ticks``:
-    its return, each term's sum, its length (ticks), the pelvis x at its end (m) and the
-    hottest winding then (deg C)."""
+    its return, the sum of each term of the env's reward (``reward_<name>`` of its info, by
+    name), its length (ticks), the pelvis x at its end (m) and the hottest winding then (deg C)."""
     rng = np.random.default_rng(seed)
-    total, sums = [0.0], dict.fromkeys(TERMS, 0.0)
+    total, sums = [0.0], {}
     last: dict[str, np.ndarray] = {}
 
     def act(obs: np.ndarray, starts: np.ndarray) -> np.ndarray:
@@ -33,8 +32,10 @@ def run(
 
     def on_step(step: Step) -> None:
         total[0] += step.reward[0]
-        for name in TERMS:
-            sums[name] += step.info[f"reward_{name}"][0]
+        for key, value in step.info.items():
+            if key.startswith("reward_"):
+                name = key.removeprefix("reward_")
+                sums[name] = sums.get(name, 0.0) + value[0]
         last.update(step.info)
         tick[0] += 1
 
@@ -70,13 +71,13 @@ def cases(env: ExopedEnv) -> dict[str, Policy]:
 def scale_table() -> tuple[list[str], list[list[str]]]:
     """Header and rows of the table: a row per gait of ``cases`` on the reference pilot."""
     env = ExopedEnv(pilot_height=1.75)  # the reference pilot: the action map's scale is 1
-    header = ["gait", "return", "ticks", "distance m", "peak winding C", *TERMS]
-    rows = []
+    rows, terms = [], None
     for name, policy in cases(env).items():
         total, sums, ticks, x, hot = run(env, policy)
+        terms = list(sums) if terms is None else terms
         rows.append(
             [name, f"{total:.1f}", str(ticks), f"{x:.2f}", f"{hot:.0f}"]
-            + [f"{sums[t]:.1f}" for t in TERMS]
+            + [f"{sums[t]:.1f}" for t in terms]
         )
     env.close()
-    return header, rows
+    return ["gait", "return", "ticks", "distance m", "peak winding C", *(terms or [])], rows

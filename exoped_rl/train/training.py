@@ -1,4 +1,5 @@
-"""Train PPO, SAC, TD3, TQC or CrossQ on an Exoped env from a validated ``Config``; resume a run.
+"""Train a learner (PPO, SAC, TD3, TQC, CrossQ, ARS or CMA-ES) on an Exoped env from a
+validated ``Config``; resume a run.
 
 Each run gets its own folder ``<out>/<env id>_<algo>_s<seed>_<YYYYmmdd-HHMMSS>/``::
 

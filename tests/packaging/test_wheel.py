@@ -38,7 +38,14 @@ CONSTRAINTS = ROOT / "constraints.txt"
 PACKAGES = ("exoped_env", "exoped_rl", "policies")
 RUNTIME = {"numpy", "gymnasium", "mujoco"}
 ENV_IDS = ("Exoped-v2", "ExopedObstacles-v2", "ExopedWalkTest-v1")
-COMMANDS = ("exoped-train", "exoped-evaluate", "exoped-job", "exoped-paper", "exoped-study")
+COMMANDS = (
+    "exoped-train",
+    "exoped-evaluate",
+    "exoped-job",
+    "exoped-paper",
+    "exoped-study",
+    "exoped-gaits",
+)
 TORCH = "torch==2.13.0"  # scripts/setup.sh's pin: the CPU build
 #: the extras' packages: not installed with the runtime deps, so the envs import without them
 NOT_RUNTIME = (
