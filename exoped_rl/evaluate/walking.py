@@ -65,6 +65,8 @@ def env_defaults(env_id: str, env_kwargs: Mapping[str, Any] | None = None) -> di
 
 
 def check_patients(patients: Sequence[Patient], settings: Mapping[str, Any], env_id: str) -> None:
+    """ValueError unless there is a patient and every height and body mass index is within
+    the env's pilot ranges (``settings``: ``env_defaults``)."""
     if not patients:
         raise ValueError("heights and bmis must each name at least one value, got none")
     for name, value, key, unit in (
@@ -107,6 +109,8 @@ def protocol_env_kwargs(
 
 
 def policy_label(policy: Any) -> str:
+    """The name a policy's rows carry: a loaded policy's label, a policy string, else the
+    policy's ``label`` or its class name."""
     if isinstance(policy, LoadedPolicy):
         return policy.label
     if isinstance(policy, str):
