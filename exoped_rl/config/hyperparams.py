@@ -9,7 +9,7 @@ env, seed, device, ...) are refused with where they go instead, and so are argum
 Python objects can give (``replay_buffer_class``).
 
 Our own keys (``OWN_HYPERPARAMS``): ``warmup``, ``warmup_std``, ``initial_std`` and
-``actor_delay`` repair an off-policy residual's start (``exoped_rl.train.warm_start``). Two
+``actor_delay`` repair an off-policy residual's start (``exoped_rl.warm_start``). Two
 entries are not taken as they are: ``lr_schedule`` (our own key)
 turns ``learning_rate`` into a linear decay, and ``action_noise`` is written as
 ``{kind: normal | ornstein_uhlenbeck, sigma}`` and becomes SB3's noise object in training.
@@ -75,7 +75,7 @@ class Hyperparams(Section):
     """Base of the models of ``hyperparams_model``: our own keys, then SB3's arguments."""
 
     lr_schedule: Literal["constant", "linear"] = "constant"  # linear: learning_rate -> 0
-    # off-policy residuals (exoped_rl.train.warm_start): the warm-up on the base, the actor's
+    # off-policy residuals (exoped_rl.warm_start): the warm-up on the base, the actor's
     # initial std, the actor staged after the critic (gradient steps)
     warmup: Literal["uniform", "base"] = "uniform"
     warmup_std: Annotated[Float, interval(0.0, 1.0)] = 0.05

@@ -29,7 +29,7 @@ _LAYERS = Annotated[tuple[Annotated[Int, interval(1)], ...], Field(min_length=1)
 
 
 class ResidualConfig(Section):
-    """Train a correction of a baseline's actions (``exoped_rl.agents.residual``: ``wrap``,
+    """Train a correction of a baseline's actions (``exoped_rl.residual``: ``wrap``,
     ``wrap_vec``): the env gets ``clip(baseline + scale * agent, -1, 1)``."""
 
     # a baseline spec of policies/, e.g. obstacle_aware or constant:step_length=0.8; the zero
@@ -56,7 +56,7 @@ class EnvConfig(Section):
     kwargs_file: Str | None = None  # flat YAML mapping, relative to the config file
     kwargs: dict[Str, Any] = Field(default_factory=dict)
     n_envs: Annotated[Int, interval(1, 1024)] = 16
-    # batched: one process, one batched tick for all envs (exoped_rl.train.vec_env.ExopedVecEnv)
+    # batched: one process, one batched tick for all envs (exoped_rl.vec_env.ExopedVecEnv)
     vec_env: Literal["batched", "subproc", "dummy"] = "batched"
     max_episode_steps: Annotated[Int, interval(1)] | None = None
     residual: ResidualConfig | None = None  # None: the agent's actions go to the env as they are

@@ -174,7 +174,7 @@ def build_model(config: Config, venv: VecEnv, tensorboard: Path | None) -> BaseA
 
 
 def needs_warm_start(config: Config) -> bool:
-    """Whether ``config`` asks for an off-policy start repair (``exoped_rl.train.warm_start``)."""
+    """Whether ``config`` asks for an off-policy start repair (``exoped_rl.warm_start``)."""
     hp = config.hyperparams
     return config.algo in ("sac", "td3", "tqc", "crossq") and (
         hp.warmup != "uniform" or hp.actor_delay > 0 or hp.initial_std is not None
