@@ -102,3 +102,39 @@ def test_obstacle_aware_walks_over_another_library_file(tmp_path):
     np.testing.assert_array_equal(aware._inner.gaits, load_gait_library(str(path)).gaits)
     with pytest.raises(ValueError, match=r"library applies to over='gait_library'.*scaling"):
         make_baseline(f"obstacle_aware:over=scaling,library={path}", env)
+
+
+def test_the_ceiling_table_puts_the_learner_beside_the_stored_gaits(tmp_path):
+    """``exoped-gaits ceiling --table``: mean, min and max return over the searched episodes of
+    each stored-gait policy, the search and the study's learner (mean of runs, best run)."""
+    import json
+
+    from exoped_rl.gaits.ceiling_report import table
+
+    (tmp_path / "Exoped-v2_hindsight.csv").write_text(
+        "seed,best_return\n2000000,12.0\n2000001,14.0\n"
+    )
+    (tmp_path / "Exoped-v2_baselines.csv").write_text(
+        "policy,seed,return\ngait_library,2000000,10.0\ngait_library,2000001,11.0\n"
+        "scaling,2000000,1.0\n"  # not on every searched episode: left out
+    )
+    returns = (9.0, 13.0)
+    runs = [
+        [{"seed": 2000000 + i, "metrics": {"return": r + shift}} for i, r in enumerate(returns)]
+        for shift in (0.0, 2.0)
+    ]
+    study = tmp_path / "study.json"
+    task = {"learner": "CMAES", "episodes": {"CMAES": runs}}
+    study.write_text(json.dumps({"tasks": {"Exoped-v2": task}}))
+    assert table("Exoped-v2", tmp_path, study) == "\n".join(
+        [
+            "Exoped-v2, test episodes 2000000-2000001 (2):",
+            "",
+            "| policy | mean return | min | max |",
+            "|---|---|---|---|",
+            "| gait_library | 10.5 | 10.0 | 11.0 |",
+            "| hindsight search (best per episode) | 13.0 | 12.0 | 14.0 |",
+            "| CMAES, mean of 2 runs | 12.0 | 10.0 | 14.0 |",
+            "| CMAES, best run on these episodes | 13.0 | 11.0 | 15.0 |",
+        ]
+    )
