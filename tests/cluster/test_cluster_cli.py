@@ -95,3 +95,29 @@ def test_a_local_instance_is_set_up_for_loopback(monkeypatch):
     monkeypatch.setenv("RAY_USAGE_STATS_ENABLED", "0")
     prepare(None)
     assert os.environ[LOCAL_ONLY] == "0"
+
+
+@pytest.mark.parametrize("env_id", ["Exoped-v2", "ExopedObstacles-v2"])
+def test_pretrained_ships_what_policies_pretrained_holds(monkeypatch, tmp_path, env_id):
+    """``exoped-study pretrained`` over study 4's runs and report writes the shipped
+    ``policies/pretrained/<env id>/`` again, file for file."""
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[2]
+    monkeypatch.chdir(root)  # the provenance's paths are relative to the checkout
+    argv = ["pretrained", "--runs", f"docs/study4/runs/{env_id}"]
+    argv += ["--study", f"docs/study4/report/{env_id}", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    shipped = root / "policies" / "pretrained" / env_id
+    names = sorted(p.name for p in shipped.iterdir())
+    assert sorted(p.name for p in (tmp_path / env_id).iterdir()) == names
+    for name in names:
+        assert (tmp_path / env_id / name).read_bytes() == (shipped / name).read_bytes(), name
+
+
+def test_reward_terms_prints_each_term_per_policy(capsys):
+    argv = ["reward-terms", "zero", "gait_library", "--episodes", "2"]
+    assert main([*argv, "--kwarg", "max_episode_steps=20"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    assert [line.split()[0] for line in lines] == ["zero", "gait_library"]
+    assert all("tracking" in line and "return" in line and "falls" in line for line in lines)
