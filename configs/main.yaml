@@ -4,7 +4,7 @@
 # the batched env (MuJoCo's batch on every core this process may use); evaluate it against
 # the baselines on held-out episodes (the tick interface, asked once per stride) and write the
 # report (table, interquartile means, curves, plots, videos).
-#   python scripts/main_job.py --config configs/main.yaml
+#   exoped-job --config configs/main.yaml        (bash scripts/main.sh runs it)
 train:
   config: study4/cmaes_context.yaml  # relative to this file
   overrides:

@@ -1,5 +1,5 @@
 # Residual PPO on level ground (Exoped-v2): the agent learns a correction of the best
-# constant gait of the grid search (scripts/grid_search.py, README: Ls 0.8 m, Hs 0.06 m,
+# constant gait of the grid search (exoped-gaits grid, README: Ls 0.8 m, Hs 0.06 m,
 # ts 0.7 s); the env gets clip(gait + 0.3 * agent, -1, 1), 0.05 for the step time
 # (exoped_rl/agents/residual.py).
 #   python train.py --config configs/ppo_exoped_residual.yaml

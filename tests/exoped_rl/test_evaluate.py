@@ -1,5 +1,5 @@
-"""Tests of exoped_rl.evaluate.evaluation, exoped_rl.gaits.grid and the evaluate.py / grid_search.py
-command lines: determinism, metrics, files, plots, bad input."""
+"""Tests of exoped_rl.evaluate.evaluation, exoped_rl.gaits.grid and the evaluate.py /
+``exoped-gaits grid`` command lines: determinism, metrics, files, plots, bad input."""
 
 from __future__ import annotations
 
