@@ -1,4 +1,5 @@
-"""Train PPO, SAC, TD3, TQC or CrossQ on an Exoped env from a YAML config, or resume a run.
+"""Train a learner (PPO, SAC, TD3, TQC, CrossQ, ARS or CMA-ES) on an Exoped env from a YAML
+config, or resume a run.
 
     python train.py --config configs/ppo_exoped.yaml [--set KEY=VALUE ...] [--out runs]
     python train.py --resume runs/Exoped-v2_ppo_s0_20250101-120000 [--set total_timesteps=N]
@@ -8,7 +9,7 @@
 ``hyperparams.*`` are keyword arguments of the SB3 algorithm's constructor (SB3's defaults
 for the rest; see ``exoped_rl.config.hyperparams``). The run folder (printed last) holds
 the resolved config, the command, package versions, checkpoints, TensorBoard logs and the
-final and best models; see ``exoped_rl.training``.
+final and best models; see ``exoped_rl.train.training``.
 
 Exit codes: 0 done, 1 bad input (the message names the key or file), 2 bad command line,
 130 interrupted (Ctrl-C or SIGTERM; a checkpoint was saved, resume with --resume).
@@ -55,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"error: {e}", file=sys.stderr)
         return 1
 
-    from exoped_rl.training import (
+    from exoped_rl.train.training import (
         TrainingError,
         TrainingInterrupted,
         interrupt_on_sigterm,

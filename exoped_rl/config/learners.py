@@ -5,7 +5,7 @@ types and ranges of the constructor arguments we know (the others are checked by
 annotation, ``exoped_rl.config.hyperparams``), the policy keys it takes, its own cross-field
 checks of a config, and how its saved model files are recognised. ``kind`` says what
 training does differently: an off-policy learner may have its start repaired
-(``exoped_rl.warm_start``); a search trains on the tick interface and holds its action per
+(``exoped_rl.train.warm_start``); a search trains on the tick interface and holds its action per
 stride itself (``exoped_rl.search``).
 
 The SB3 and sb3-contrib learners are registered here. A module of our own registers its

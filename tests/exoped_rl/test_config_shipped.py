@@ -11,12 +11,12 @@ from typing import Any
 
 import pytest
 
-from exoped_rl.algorithms import algorithm_kwargs
 from exoped_rl.config import config_from_dict, load_config, resolved, with_env_kwargs
 from exoped_rl.config.env_kwargs import env_parameters, resolved_env_kwargs
 from exoped_rl.config.learners import algorithm_class
 from exoped_rl.config.sources import dump_yaml, load_yaml
-from exoped_rl.job import load_job
+from exoped_rl.studies.job import load_job
+from exoped_rl.train.algorithms import algorithm_kwargs
 
 ROOT = Path(__file__).resolve().parents[2]
 CONFIGS = ROOT / "configs"

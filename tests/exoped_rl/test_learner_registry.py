@@ -1,6 +1,6 @@
 """Tests of exoped_rl.config.learners: a learner registered here (a stub subclass of PPO) is
-accepted by configs, trained through ``exoped_rl.training``, resumed, and loaded back by
-``exoped_rl.loading`` by its name; the registry's own rules; recognising saved files."""
+accepted by configs, trained through ``exoped_rl.train.training``, resumed, and loaded back by
+``exoped_rl.agents.loading`` by its name; the registry's own rules; recognising saved files."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ import pytest
 from stable_baselines3 import PPO
 
 import exoped_env  # noqa: F401 (registers the ids)
+from exoped_rl.agents.loading import detect_algorithm, load_model, resolve_policy
 from exoped_rl.config import config_from_dict, load_config
 from exoped_rl.config.hyperparams import hyperparams_model
 from exoped_rl.config.learners import (
@@ -26,8 +27,7 @@ from exoped_rl.config.learners import (
     unregister,
 )
 from exoped_rl.config.validation import ConfigError
-from exoped_rl.loading import detect_algorithm, load_model, resolve_policy
-from exoped_rl.training import resume, train
+from exoped_rl.train.training import resume, train
 
 ROOT = Path(__file__).resolve().parents[2]
 SMOKE = ROOT / "configs" / "smoke.yaml"
