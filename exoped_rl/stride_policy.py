@@ -1,9 +1,10 @@
 """Policies that decide once per stride, driving an env of the tick interface.
 
 A model trained with ``decision="stride"`` chose one action per stride. ``PerStride`` asks
-it at the first tick of each stride (and of each episode) of a tick-interface env and holds
-that action to the stride's end: the env then runs the ticks of the stride interface, bit
-for bit, and the evaluation's per-tick metrics apply to it as to any policy.
+it at the first tick of each stride (and of each episode) of a tick-interface env, as the
+env's ``core.stride_start`` says, and holds that action to the stride's end: the env then
+runs the ticks of the stride interface, bit for bit, and the evaluation's per-tick metrics
+apply to it as to any policy.
 """
 
 from __future__ import annotations
@@ -38,7 +39,7 @@ class PerStride:
         self.core = core if core is not None else env.unwrapped.core
         n = self.core.n_envs
         self._held = np.zeros((n, 3), dtype=np.float32)
-        self.stride = np.full(n, -1, dtype=np.int64)  # each env's stride its action is of
+        self._asked = np.zeros(n, dtype=bool)  # each env has a held action
 
     def predict(
         self,
@@ -49,8 +50,7 @@ class PerStride:
     ) -> tuple[np.ndarray, Any]:
         obs = np.asarray(observation)
         single = obs.ndim == 1
-        stride = self.core.gait.stride
-        new = (self.core.episode_ticks == 0) | (stride != self.stride)
+        new = self.core.stride_start | ~self._asked
         if episode_start is not None:
             new |= np.asarray(episode_start, dtype=bool).reshape(-1)
         if new.any():
@@ -59,6 +59,6 @@ class PerStride:
             )
             action = np.asarray(action, dtype=np.float32).reshape(-1, 3)
             self._held[new] = action[new]
-            self.stride = np.where(new, stride, self.stride)
+            self._asked |= new
         held = self._held.copy()
         return (held[0] if single else held), state

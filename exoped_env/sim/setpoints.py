@@ -58,13 +58,13 @@ class Setpoints:
 
     By default every tick's action is put in force (the paper's planner takes a change at
     any instant, the env's ``parameter_updates="tick"``); ``per_stride`` takes an env's
-    action only on the first tick of each of its strides and holds it to the stride's end
-    (``"stride"``, as exoskeletons that switch stored gaits do): no stride is re-timed or
-    re-aimed while it runs.
+    action only on the first tick of each of its strides (``plan``'s ``stride_start``, the
+    batch's) and holds it to the stride's end (``"stride"``, as exoskeletons that switch
+    stored gaits do): no stride is re-timed or re-aimed while it runs.
     The gait generator is passed in at every call: the batch owns it (and a test may swap it).
     """
 
-    ROW_STATE = ("params", "last_reference", "held_stride")
+    ROW_STATE = ("params", "last_reference")
 
     def __init__(
         self,
@@ -81,8 +81,6 @@ class Setpoints:
         self._low, self._high = joint_range[:, 0].copy(), joint_range[:, 1].copy()
         self.params = self.zero_action_values(step_length_scale)
         self.last_reference = np.zeros((step_length_scale.size, 4))
-        # the stride whose first tick set ``params`` (-1: none yet), for "stride" updates
-        self.held_stride = np.full(step_length_scale.size, -1, dtype=np.int64)
 
     def zero_action_values(self, step_length_scale: np.ndarray) -> np.ndarray:
         """Every env's gait parameters of the zero action, ``(N, 3)``."""
@@ -101,7 +99,6 @@ class Setpoints:
         gait.reset(ids)
         self.last_reference[ids] = self.clip_joints(gait.joint_angles()[ids])
         self.params[ids] = self.zero_action_values(step_length_scale)[ids]
-        self.held_stride[ids] = -1
 
     def gait_action(self, step_length_scale: np.ndarray) -> np.ndarray:
         """The gait parameters in force in action units, ``(N, 3)``."""
@@ -113,20 +110,20 @@ class Setpoints:
         actions: np.ndarray,
         step_length_scale: np.ndarray,
         hold: np.ndarray | None = None,
+        stride_start: np.ndarray | None = None,
     ) -> Plan:
         """One tick of ``actions`` (N, 3): checked, mapped, planned, clamped.
 
         ``hold`` (N,) bool keeps those envs' parameters in force whatever their action (envs
-        a batch does not step this tick: an unchanged plan is not planned again)."""
+        a batch does not step this tick: an unchanged plan is not planned again). With
+        ``per_stride`` only the envs of ``stride_start`` (N,) bool, whose tick is a stride's
+        first, take their action (None: all)."""
         actions = _checked(actions, step_length_scale.size)
         values, action_clipped = self.action_map.map_batch(actions, step_length_scale)
         if hold is not None:
             values = np.where(hold[:, None], self.params, values)
-        if self.per_stride:
-            stride = gait.stride
-            new = stride != self.held_stride
-            values = np.where(new[:, None], values, self.params)
-            self.held_stride = np.where(new, stride, self.held_stride)
+        if self.per_stride and stride_start is not None:
+            values = np.where(stride_start[:, None], values, self.params)
         self.params[:] = values
         # in range by construction: the action map's ranges lie inside gait.PARAM_RANGES
         sample = gait.plan(

@@ -1,4 +1,13 @@
-"""One decision per stride: an env step that runs every tick of one stride of the gait.
+"""One decision per stride: where strides start, and an env step that runs one stride.
+
+A stride (one leg's swing) starts at an episode's first observation and at every
+observation whose swing leg (``swing_leg``: +1 right, -1 left) differs from the one before:
+``StrideStarts`` decides it from what a policy sees (observations and episode starts, as
+SB3's ``predict`` gets them), and the tick decides it with the same function
+(``ExopedBatch.stride_start``) to hold a stride's parameters (``parameter_updates="stride"``)
+and to end the stride steps below. The legs alternate at every stride's end, and a tick
+ends at most one stride (``control_dt`` is at most the shortest step time), so the swing
+leg of consecutive observations differs exactly when a stride has ended between them.
 
 With ``decision="stride"`` an env step takes one action, holds it for the ticks of the
 stride that starts now (one leg's swing), and returns when the next stride has begun: its
@@ -24,11 +33,60 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from exoped_env.sim.observations import BASE_OBSERVATION, ObsField
+
 #: how an env decides: each control tick, or once per stride
 DECISIONS = ("tick", "stride")
 #: ticks a stride may take at most (4 s steps and a cut's remainder are far below): a guard
 #: against a stride that never ends, not a limit any gait reaches
 MAX_STRIDE_TICKS = 2000
+
+#: the observation column of the swing leg (+1 right, -1 left) in every Exoped env
+SWING_COLUMN = BASE_OBSERVATION["swing_leg"].index.start
+
+
+def stride_starts(swing: np.ndarray, previous: np.ndarray) -> np.ndarray:
+    """(N,) bool: the envs whose observation of swing leg ``swing`` (N,) is the first of a
+    stride, given the swing leg of the observation before it in the same episode,
+    ``previous`` (N,): the legs differ (by sign: observations are scaled and clipped)."""
+    return np.sign(swing) != np.sign(previous)
+
+
+class StrideStarts:
+    """The stride starts of N envs, found in their observations: for a policy, which sees
+    only those (``predict(observation, state, episode_start, ...)``).
+
+    Each call takes the envs' observations ``(N, n_obs)`` (or one, ``(n_obs,)``) and their
+    episode starts (True: the observation is an episode's first) and returns (N,) bool:
+    which observations start a stride (``stride_starts`` against the previous call's;
+    every env on the first call, or when N changes). ``structure`` is the env's
+    ``observation_structure`` (None: the swing leg at ``SWING_COLUMN``, as in every Exoped
+    env). The tick's ``stride_start`` is the same decision on the same observations.
+    """
+
+    def __init__(self, structure: dict[str, ObsField] | None = None) -> None:
+        field = (structure or BASE_OBSERVATION)["swing_leg"]
+        self.column = field.index.start
+        self._swing: np.ndarray | None = None
+
+    def reset(self) -> None:
+        """Forget the previous observations: the next call starts a stride everywhere."""
+        self._swing = None
+
+    def __call__(
+        self, observation: np.ndarray, episode_start: np.ndarray | None = None
+    ) -> np.ndarray:
+        obs = np.asarray(observation)
+        swing = obs.reshape(-1, obs.shape[-1])[:, self.column].copy()
+        if self._swing is None or self._swing.shape != swing.shape:
+            starts = np.ones(swing.shape, dtype=bool)
+        else:
+            starts = stride_starts(swing, self._swing)
+        if episode_start is not None:
+            starts |= np.asarray(episode_start, dtype=bool).reshape(-1)
+        self._swing = swing
+        return starts
+
 
 #: info key -> how the ticks of one stride step combine; keys not named keep the last value
 AGGREGATES: dict[str, str] = {
@@ -137,11 +195,11 @@ def run_strides(
     core: Any, actions: np.ndarray, live: np.ndarray, max_ticks: int | None
 ) -> StrideStep:
     """Every env of ``live`` (N,) bool runs the stride that starts now with its row of
-    ``actions`` (N, 3) held, until its next stride begins, it falls or fails, or its
-    episode reaches ``max_ticks`` ticks (None: no limit). ``core`` is an ``ExopedBatch``."""
+    ``actions`` (N, 3) held, until an observation starts its next stride
+    (``core.stride_start``), it falls or fails, or its episode reaches ``max_ticks`` ticks
+    (None: no limit). ``core`` is an ``ExopedBatch``."""
     n = core.n_envs
     running = np.asarray(live, dtype=bool).copy()
-    start = core.gait.stride.copy()
     obs = core.last_obs.copy()
     reward = np.zeros(n)
     terminated = np.zeros(n, dtype=bool)
@@ -156,7 +214,7 @@ def run_strides(
         ticks += 1
         acc.add(running, result.info)
         reward[running] += result.reward[running]
-        ended = result.info["stride"] != start
+        ended = core.stride_start
         term = running & result.terminated
         trunc = running & (core.episode_ticks >= max_ticks) if max_ticks else np.zeros(n, bool)
         done = running & (ended | term | trunc)

@@ -34,6 +34,7 @@ from exoped_env.sim.observations import inverse_scale, normalise, pilot_observat
 from exoped_env.sim.patients import Patients, check_pilot
 from exoped_env.sim.physics import BatchPhysics
 from exoped_env.sim.setpoints import PARAMETER_UPDATES, Setpoints
+from exoped_env.sim.strides import SWING_COLUMN, stride_starts
 from exoped_env.sim.task import Task, TickOutcome
 
 __all__ = [
@@ -171,6 +172,12 @@ class ExopedBatch:
         self.physics_dt = physics_dt
         self.dt = self.n_substeps * physics_dt
         self.action_map = ActionMap(step_length_range, clearance_range, step_time_range)
+        if self.dt > self.action_map.step_time[0] + 1e-12:  # else a tick may end two strides
+            raise ValueError(
+                f"control_dt must be at most the shortest step time, step_time_range[0] (a "
+                f"tick ends one stride at most), got control_dt={control_dt} s and "
+                f"step_time_range={self.action_map.step_time} s"
+            )
         self.reset_noise_scale = check_number("reset_noise_scale", reset_noise_scale, 0.0, 0.1)
         self.drive_limits = drive_limits
         self.ambient = check_model_argument("ambient_temperature", ambient_temperature)
@@ -255,6 +262,11 @@ class ExopedBatch:
         self.last_tick: TickRecord | None = None
         self.last_obs = np.zeros((n, self.n_obs))
         self.episode_ticks = np.zeros(n, dtype=np.int64)  # ticks since reset
+        #: (N,) bool: the last observation is the first of a stride (an episode's first, or
+        #: its swing leg differs from the one before: ``strides.stride_starts``), so the next
+        #: tick is a stride's first; what the stride interface, ``parameter_updates="stride"``
+        #: and policies that decide per stride go by
+        self.stride_start = np.ones(n, dtype=bool)
 
     # ------------------------------------------------------------------ per-env state
     pilot = _delegate("patients", "base", "The model's base pilot (PilotParams).")
@@ -313,6 +325,7 @@ class ExopedBatch:
         for task in self.tasks.values():
             task.reset(ids, self.rngs)
         self.episode_ticks[ids] = 0
+        self.stride_start[ids] = True
         self.physics.batch.forward(ids)
         obs = self._observation()
         self.last_obs[ids] = obs[ids]
@@ -337,7 +350,7 @@ class ExopedBatch:
             return result
         return self._step(actions, None)
 
-    _ROW_STATE = ("last_obs", "episode_ticks")
+    _ROW_STATE = ("last_obs", "episode_ticks", "stride_start")
 
     def _row_owners(self) -> list[Any]:
         """This batch and its parts that hold per-env state (each names it in ROW_STATE)."""
@@ -373,7 +386,7 @@ class ExopedBatch:
         stepped: np.ndarray | None = None,
     ) -> StepResult:
         scale = self.patients.step_length_scale
-        planned = self.setpoints.plan(self.gait, actions, scale, hold)
+        planned = self.setpoints.plan(self.gait, actions, scale, hold, self.stride_start)
         plan, reference = planned.samples, planned.reference
         ctrl = self.physics.control_buffer()
         self.drives.set_setpoints(ctrl, reference, planned.reference_velocity)
@@ -427,6 +440,7 @@ class ExopedBatch:
             reward += value
         obs = self._observation()
         obs[~ok] = self.last_obs[~ok]
+        self.stride_start = stride_starts(obs[:, SWING_COLUMN], self.last_obs[:, SWING_COLUMN])
         self.last_obs = obs
         info.update({f"reward_{k}": v for k, v in terms.items()})
         info.update(

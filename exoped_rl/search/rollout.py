@@ -70,7 +70,7 @@ def paired_returns(
         total += live.sum(axis=0)
         squares += (live * live).sum(axis=0)
         count += len(live)
-        asked = (core.episode_ticks == 0) | (core.gait.stride != agent.stride)
+        asked = core.stride_start.copy()
         decisions += int(np.count_nonzero(running & asked))
         action, _ = agent.predict(obs)
         obs, reward, done, _ = venv.step(action)

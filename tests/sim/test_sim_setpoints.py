@@ -14,6 +14,7 @@ from sim_cases import N_SUBSTEPS
 from exoped_env.core.actions import ActionMap
 from exoped_env.core.gait_batch import BatchGaitGenerator
 from exoped_env.sim.setpoints import Setpoints
+from exoped_env.sim.strides import stride_starts
 
 DT = 0.001  # s, physics step
 TICK = N_SUBSTEPS * DT  # s
@@ -94,27 +95,34 @@ def test_per_stride_holds_the_parameters_until_a_stride_starts():
     # the first tick's action asks for 0.7 s steps: stride 0 ends at the end of tick 34
     # (35 ticks of 20 ms), and the action of tick 35 is the first put in force after it
     setpoints, gait, scale = _parts(2, per_stride=True)
-    np.testing.assert_array_equal(setpoints.held_stride, [-1, -1])
-    held, starts = setpoints.held_stride.copy(), []
+    starts = []
+    swing = gait.swing
+    stride_start = np.ones(2, dtype=bool)  # as after a reset
     for tick in range(80):
         sign = 1.0 if tick % 2 else -1.0
         actions = np.array([[0.0, 0.0, -1.0]] * 2)
         if tick > 0:  # another action at every tick after the first
             actions = np.array([[0.5, 0.5, -1.0], [0.5 * sign, 0.5, -0.9]])
-        stride, before = gait.stride, setpoints.params.copy()
-        plan = setpoints.plan(gait, actions, scale)
-        new = stride != held  # the tick starts in a stride not yet held: its action counts
-        expected = np.where(new[:, None], ActionMap().map_batch(actions)[0], before)
+        before = setpoints.params.copy()
+        plan = setpoints.plan(gait, actions, scale, stride_start=stride_start)
+        # only a stride's first tick takes its action
+        expected = np.where(stride_start[:, None], ActionMap().map_batch(actions)[0], before)
         np.testing.assert_array_equal(setpoints.params, expected, err_msg=f"tick {tick}")
         np.testing.assert_array_equal(plan.values, expected)
-        np.testing.assert_array_equal(setpoints.held_stride, stride)
-        held = stride
-        starts += [(tick, env) for env in np.flatnonzero(new).tolist()]
+        starts += [(tick, env) for env in np.flatnonzero(stride_start).tolist()]
+        stride_start = stride_starts(gait.swing, swing)  # the swing leg, as observed
+        swing = gait.swing
     assert starts[:4] == [(0, 0), (0, 1), (35, 0), (35, 1)]
     assert round(35 * TICK, 9) == 0.7
     # env 0 kept 0.7 s steps: strides start every 35 ticks; env 1's are longer (0.865 s)
     assert [t for t, env in starts if env == 0] == [0, 35, 70]
     assert [t for t, env in starts if env == 1][2] > 70
+
+
+def test_without_stride_starts_per_stride_takes_every_action():
+    setpoints, gait, scale = _parts(1, per_stride=True)
+    plan = setpoints.plan(gait, np.array([[1.0, 1.0, 1.0]]), scale)
+    np.testing.assert_allclose(plan.values[0], [0.9, 0.2, 4.0])
 
 
 def test_hold_keeps_those_envs_parameters_whatever_their_action():
@@ -134,7 +142,7 @@ def test_reset_stands_the_envs_given_with_the_zero_actions_parameters():
     moved = setpoints.last_reference[1].copy()
     setpoints.reset(np.array([0]), gait, scale)
     np.testing.assert_allclose(setpoints.params[0], [0.45, 0.11, 2.35])
-    assert setpoints.held_stride.tolist() == [-1, 1]
+    np.testing.assert_allclose(setpoints.params[1], [0.9, 0.11, 0.7])
     assert gait.time[0] == 0.0 and gait.time[1] == pytest.approx(40 * TICK)
     np.testing.assert_array_equal(
         setpoints.last_reference[0], setpoints.clip_joints(gait.joint_angles())[0]
