@@ -26,7 +26,7 @@ from exoped_rl.config.validation import ConfigError
 from exoped_rl.envs import make_env
 from exoped_rl.episodes import METRICS, run_episodes, summarize
 from exoped_rl.provenance import package_versions
-from policies.baselines import ConstantGait, GaitContext
+from policies import ConstantGait, GaitContext
 
 Objective = Literal["return", "distance", "mean_speed"]
 OBJECTIVES: tuple[str, ...] = ("return", "distance", "mean_speed")

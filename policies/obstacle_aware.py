@@ -1,7 +1,7 @@
 """``obstacle_aware``: a nominal gait that moves each stride's landing around the obstacles.
 
-Split from ``policies.baselines`` (whose base classes and observation layout it uses): the
-stride planner of the obstacle course.
+The stride planner of the obstacle course, over the nominal gait of another baseline
+(``policies.libraries``, ``policies.scaling`` or a constant gait).
 """
 
 from __future__ import annotations
@@ -13,9 +13,8 @@ import numpy as np
 
 from exoped_env.core.checks import check_number
 from exoped_env.core.gait_params import GaitParams
-from policies.baselines import (
+from policies.base import (
     ANKLE_SCALE,
-    DEFAULT_CONSTANT_GAIT,
     OBS_LEFT_ANKLE_X,
     OBS_OBSTACLES,
     OBS_RIGHT_ANKLE_X,
@@ -23,13 +22,13 @@ from policies.baselines import (
     OBSTACLE_DISTANCE_SCALE,
     OBSTACLE_HEIGHT_SCALE,
     SENSOR_RANGE,
-    SPEED_MATCHED_FILE,
     GaitContext,
-    GaitLibrary,
-    ScalingRule,
     StrideHeld,
     check_in_map,
 )
+from policies.libraries import SPEED_MATCHED_FILE, GaitLibrary
+from policies.scaling import ScalingRule
+from policies.schedules import DEFAULT_CONSTANT_GAIT
 
 
 def _obstacle_readings(structure: dict[str, Any] | None) -> np.ndarray:

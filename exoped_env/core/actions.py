@@ -16,11 +16,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from exoped_env.core.body import REFERENCE_HEIGHT
 from exoped_env.core.checks import check_array, check_range
 from exoped_env.core.gait_params import PARAM_RANGES, PARAM_UNITS, GaitParams
 
-#: m: the pilot height whose step lengths the ranges give; others scale by height over this
-REFERENCE_HEIGHT = 1.75
 #: Default safe ranges of the environments' gait parameters (SI units, reference pilot).
 #: The middle, (0.45 m, 0.11 m, 2.35 s), walks at about 0.1 m/s; 0.7 s is the shortest step
 #: time of the grid search under the drive limits; 4 s is the paper's slowest (experiment 1).

@@ -38,7 +38,11 @@ from typing import NamedTuple
 
 from exoped_env.core.checks import check_positive
 
-__all__ = ["LegLengths", "PilotParams", "leg_lengths"]
+__all__ = ["REFERENCE_HEIGHT", "LegLengths", "PilotParams", "leg_lengths"]
+
+#: m: the reference pilot's height, the model's by default; the action ranges' step lengths
+#: are this pilot's, and other pilots' scale by their height over it
+REFERENCE_HEIGHT = 1.75
 
 
 class LegLengths(NamedTuple):
@@ -53,7 +57,7 @@ class LegLengths(NamedTuple):
 class PilotParams:
     """The pilot's body: Winter (2009) Table 4.1 fractions of height and mass (module table)."""
 
-    height: float = 1.75  # m
+    height: float = REFERENCE_HEIGHT  # m
     mass: float = 75.0  # kg
 
     def __post_init__(self) -> None:

@@ -21,6 +21,8 @@ from exoped_env.model.index import ModelIndex, standing_qpos
 from exoped_env.model.spec import build_spec
 
 _GRAVITY = 9.81  # m/s^2, for the arms' push limit (a share of body weight)
+#: m: the pilot heights a model is built for (Winter's fractions of an adult's height)
+PILOT_HEIGHT_LIMITS = (1.4, 2.1)
 _MASS_RANGE = (40.0, 150.0)  # kg, of any pilot
 
 
@@ -28,7 +30,7 @@ def check_pilot(height: float, mass: float) -> PilotParams:
     """The pilot of ``height`` (m) and ``mass`` (kg), both checked against what a model takes."""
     low, high = _MASS_RANGE
     return PilotParams(
-        height=check_number("pilot_height", height, 1.4, 2.1, "m"),
+        height=check_number("pilot_height", height, *PILOT_HEIGHT_LIMITS, "m"),
         mass=check_number("pilot_mass", mass, low, high, "kg"),
     )
 
@@ -48,11 +50,11 @@ def _pilots(
         )
     low, high = _MASS_RANGE
     if pilot_height is not None:
-        height = check_number("pilot_height", pilot_height, 1.4, 2.1, "m")
+        height = check_number("pilot_height", pilot_height, *PILOT_HEIGHT_LIMITS, "m")
         if pilot_mass is None:  # the reference pilot's body mass index
             pilot_mass = PilotParams().mass * (height / PilotParams().height) ** 2
         return check_pilot(height, pilot_mass), None, None
-    heights = check_range("pilot_height_range", height_range, 1.4, 2.1, "m")
+    heights = check_range("pilot_height_range", height_range, *PILOT_HEIGHT_LIMITS, "m")
     bmis = check_range("pilot_bmi_range", bmi_range, 15.0, 35.0, "kg/m^2")
     (h0, h1), (b0, b1) = heights, bmis
     if b0 * h0 * h0 < low or b1 * h1 * h1 > high:

@@ -20,7 +20,7 @@ from exoped_env.model.spec import check_model_argument
 from exoped_env.sim.observations import N_BASE_OBS, ObsField, fields
 from exoped_env.sim.task import Task, TickOutcome
 
-_SENSOR_RANGE = 3.0  # m, how far ahead the terrain sensor sees obstacles
+SENSOR_RANGE = 3.0  # m, how far ahead the terrain sensor sees obstacles (and reports if none)
 _FRONTAL_NORMAL = 0.5  # |x| of a contact normal above which an obstacle contact is frontal
 _LEFT_BEHIND = 1.0  # m behind the rear foot beyond which an obstacle is moved ahead
 _SIDES = ("r", "l")
@@ -73,7 +73,8 @@ def obstacle_observation(n_observed: int, start: int = N_BASE_OBS) -> dict[str, 
     (by default right after level walking's)."""
     entries = []
     for i in range(n_observed):
-        entries.append((f"obstacle_{i}_distance", 1, "m", 1.0, "hip to near face (3 if none)"))
+        distance = f"hip to near face ({SENSOR_RANGE:g} if none)"
+        entries.append((f"obstacle_{i}_distance", 1, "m", 1.0, distance))
         entries.append((f"obstacle_{i}_height", 1, "m", 0.1, "height above floor (0 if none)"))
     return fields(entries, start)
 
@@ -218,9 +219,9 @@ class ObstacleCourse(Task):
         x, h = self.obstacle_x[rows, order], self.obstacle_h[rows, order]
         valid = np.isfinite(key[rows, order])
         distance = x - 0.5 * cfg.obstacle_depth - hip_x[:, None]
-        seen = valid & (distance <= _SENSOR_RANGE)
+        seen = valid & (distance <= SENSOR_RANGE)
         out = obs[:, self._start : self._start + 2 * cfg.n_obstacles_observed]
-        out[:, 0::2] = np.where(seen, distance, _SENSOR_RANGE)
+        out[:, 0::2] = np.where(seen, distance, SENSOR_RANGE)
         out[:, 1::2] = np.where(seen, h, 0.0)
 
     def _rear_foot_x(self) -> np.ndarray:

@@ -96,7 +96,7 @@ def test_obstacle_aware_walks_over_another_library_file(tmp_path):
     path.write_text(json.dumps(fine_library.build(ticks=60, gaits=[(0.5, 0.06, 1.2)])))
     env = gym.make("ExopedObstacles-v2")
     aware = make_baseline(f"obstacle_aware:library={path}", env)
-    from policies.baselines import load_gait_library
+    from policies.libraries import load_gait_library
 
     assert aware._inner.gaits.shape == (7, 10, 3)  # the finer library, not the shipped 3 x 3
     np.testing.assert_array_equal(aware._inner.gaits, load_gait_library(str(path)).gaits)

@@ -19,17 +19,16 @@ from exoped_env.core.gait import GaitGenerator
 from exoped_env.sim.observations import N_BASE_OBS
 from exoped_rl import paper
 from policies import BASELINES, make_baseline, parse_baseline
-from policies.baselines import (
+from policies.base import (
     ANKLE_SCALE,
-    LIBRARY_FILE,
     OBS_LEFT_ANKLE_X,
     OBS_RIGHT_ANKLE_X,
     OBS_SWING,
-    ConstantGait,
     GaitContext,
-    load_gait_library,
 )
+from policies.libraries import LIBRARY_FILE, load_gait_library
 from policies.obstacle_aware import ObstacleAwareGait
+from policies.schedules import ConstantGait
 
 ENVS = ("Exoped-v2", "ExopedObstacles-v2")
 CONTEXT = GaitContext(ActionMap(), dt=0.02, toe=0.2, heel=0.07, obstacle_depth=0.1)

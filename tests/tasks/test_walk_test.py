@@ -19,12 +19,12 @@ from exoped_env.envs.vector import ExopedWalkTestVectorEnv
 from exoped_env.sim.tick import CONTROL_DT
 from exoped_env.tasks.walk_test import WalkTestSettings
 from policies import make_baseline
-from policies.baselines import (
+from policies.base import GaitContext
+from policies.libraries import (
     DISTANCE_FILE,
     PACING_SLOW_ABOVE,
     PACING_SPEED_UP_BELOW,
     SPEED_MATCHED_FILE,
-    GaitContext,
     load_gait_library,
 )
 
