@@ -22,8 +22,12 @@ except ImportError:  # the numpy-only core is usable without Gymnasium (and MuJo
 
 __version__ = "0.5.0"
 
-MAX_EPISODE_STEPS = 1000  # control ticks: 20 s at the default 20 ms tick
-WALK_TEST_MAX_EPISODE_STEPS = 18000  # control ticks: the walk test's 360 s at 20 ms
+#: control ticks: the registered time limit of Exoped-v2 and ExopedObstacles-v2 (20 s at the
+#: default 20 ms tick), and the stride interface's default ``max_episode_ticks``
+MAX_EPISODE_STEPS = 1000
+#: control ticks: ExopedWalkTest-v1's time limit, its test's 360 s at 20 ms (a test holds
+#: it equal to the task's ``round(test_duration / control_dt)``)
+WALK_TEST_MAX_EPISODE_STEPS = 18000
 
 if gymnasium is not None:
     gymnasium.register(

@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from exoped_env import MAX_EPISODE_STEPS
 from exoped_env.core import rewards
 from exoped_env.envs.exoped import ExopedEnv
 from exoped_env.envs.face import keyword_defaults
@@ -47,7 +48,7 @@ def returns_by_command(
     height: float,
     gaits: Sequence[tuple[float, float, float]],
     commands: Sequence[float],
-    ticks: int = 1000,
+    ticks: int = MAX_EPISODE_STEPS,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For a pilot of ``height`` (m, BMI 24), the return of each gait (rows; Ls of the
     1.75 m pilot, scaled with height as the action range is) for each held command
@@ -91,7 +92,7 @@ def returns_by_command(
 
 
 def build(
-    ticks: int = 1000, gaits: Sequence[tuple[float, float, float]] | None = None
+    ticks: int = MAX_EPISODE_STEPS, gaits: Sequence[tuple[float, float, float]] | None = None
 ) -> dict[str, Any]:
     """The finer library (the JSON layout of ``policies/data/gait_library.json``)."""
     grid = (
@@ -132,7 +133,7 @@ def build(
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, required=True, help="JSON file")
-    parser.add_argument("--ticks", type=int, default=1000)
+    parser.add_argument("--ticks", type=int, default=MAX_EPISODE_STEPS)
     args = parser.parse_args(argv)
     library = build(args.ticks)
     args.out.parent.mkdir(parents=True, exist_ok=True)

@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from exoped_env import MAX_EPISODE_STEPS
 from exoped_env.envs.vector import ExopedVectorEnv
 from exoped_rl.episodes import EpisodeResult, measure
 
@@ -60,7 +61,10 @@ def walk_held(
 
 
 def evaluate_grid(
-    height: float, gaits: Sequence[tuple[float, float, float]], ticks: int = 1000, seed: int = 0
+    height: float,
+    gaits: Sequence[tuple[float, float, float]],
+    ticks: int = MAX_EPISODE_STEPS,
+    seed: int = 0,
 ) -> list[dict[str, float]]:
     """One episode of ``ticks`` of each constant gait for a pilot of ``height`` (m), all in
     one batch (``fell``: ended early; what a gait that fell measured stops with its fall)."""
@@ -92,7 +96,7 @@ def choose(
     return min(usable, key=lambda r: (round(abs(r["speed"] - speed), 2), r["energy"]))
 
 
-def build(max_torque_ratio: float = 1.2, ticks: int = 1000) -> dict[str, Any]:
+def build(max_torque_ratio: float = 1.2, ticks: int = MAX_EPISODE_STEPS) -> dict[str, Any]:
     """The library: per height band and speed band, the chosen gait and what it measured."""
     gaits = list(itertools.product(STEP_LENGTHS, CLEARANCES, STEP_TIMES))
     library: dict[str, Any] = {

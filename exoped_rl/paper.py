@@ -14,6 +14,7 @@ import numpy as np
 
 import exoped_env  # noqa: F401  (registers the ids)
 from exoped_env.core import peak, planner
+from exoped_env.core.body import REFERENCE_HEIGHT
 from exoped_env.core.experiments import SCHEDULES, params_at
 from exoped_env.core.gait import GaitGenerator
 from exoped_env.core.gait_sample import GaitSample
@@ -171,7 +172,11 @@ _LOGGED = {
 }
 
 #: The paper's setting: one pilot (the model's 1.75 m, 75 kg), no speed command, a still start
-PAPER_TASK = {"pilot_height": 1.75, "speed_command_range": None, "reset_noise_scale": 0.0}
+PAPER_TASK = {
+    "pilot_height": REFERENCE_HEIGHT,
+    "speed_command_range": None,
+    "reset_noise_scale": 0.0,
+}
 
 
 def simulate_experiment(experiment: str, **env_kwargs) -> SimulatedRun:

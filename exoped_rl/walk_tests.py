@@ -51,6 +51,7 @@ import numpy as np
 
 from exoped_env.core.checks import check_positive
 from exoped_env.envs.rollout import Step, rollout
+from exoped_env.sim.tick import CONTROL_DT
 from exoped_rl.config.env_kwargs import resolved_env_kwargs
 from exoped_rl.episodes import acting
 from exoped_rl.loading import LoadedPolicy, resolve_policy
@@ -484,7 +485,7 @@ def _prepare(
     settings = env_defaults(env_id, env_kwargs)
     patients = patient_grid(heights, bmis)
     _check_patients(patients, settings, env_id)
-    dt = float(settings.get("control_dt", 0.02))
+    dt = float(settings.get("control_dt", CONTROL_DT))
     return max(1, int(round(seconds / dt))), dt, patients, settings
 
 

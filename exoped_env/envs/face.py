@@ -18,6 +18,7 @@ import mujoco
 import numpy as np
 from gymnasium import spaces
 
+from exoped_env import MAX_EPISODE_STEPS
 from exoped_env.core.checks import check_integer, check_number
 from exoped_env.core.gait import GaitGenerator
 from exoped_env.envs.arguments import FACE_KEYS, tick_arguments
@@ -29,8 +30,6 @@ from exoped_env.sim.tick import ExopedBatch
 # what a user may write into env.data between ticks (state, pushes, forces); it reaches the
 # simulation at the next step or reset
 _USER_FIELDS = ("qpos", "qvel", "act", "xfrc_applied", "qfrc_applied")
-#: ticks: the registered time limit (20 s at 20 ms), the stride interface's default
-DEFAULT_MAX_EPISODE_TICKS = 1000
 
 
 def check_decision(decision: Any) -> str:
@@ -52,7 +51,7 @@ def episode_tick_limit(kwargs: dict[str, Any], core: ExopedBatch) -> int | None:
     if limit is not None:
         limit = check_integer("max_episode_ticks", limit, 1)
     elif kwargs.get("decision", "tick") == "stride" and core.task_ticks is None:
-        limit = DEFAULT_MAX_EPISODE_TICKS
+        limit = MAX_EPISODE_STEPS  # the registered time limit's ticks
     if core.task_ticks is not None:
         limit = core.task_ticks if limit is None else min(limit, core.task_ticks)
     return limit
@@ -152,8 +151,9 @@ class ExopedFace(gym.Env):
 
     @property
     def step_length_scale(self) -> float:
-        """This episode's pilot height over the reference (1.75 m): the factor on the action
-        map's step-length range (``action_map.to_action(params, env.step_length_scale)``)."""
+        """This episode's pilot height over the reference pilot's (``core.body.REFERENCE_HEIGHT``):
+        the factor on the action map's step-length range
+        (``action_map.to_action(params, env.step_length_scale)``)."""
         return float(self.core.step_length_scale[0])
 
     @property

@@ -17,6 +17,7 @@ from gymnasium import spaces
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from exoped_env import MAX_EPISODE_STEPS, WALK_TEST_MAX_EPISODE_STEPS
 from exoped_env.core.checks import check_integer
 from exoped_env.envs.exoped import ExopedEnv, ExopedObstaclesEnv, ExopedWalkTestEnv
 from exoped_env.envs.face import check_decision, episode_tick_limit, make_core
@@ -25,9 +26,6 @@ from exoped_env.sim.strides import run_strides
 from exoped_env.sim.tick import ExopedBatch
 
 __all__ = ["ExopedObstaclesVectorEnv", "ExopedVectorEnv", "ExopedWalkTestVectorEnv"]
-
-DEFAULT_MAX_EPISODE_STEPS = 1000
-WALK_TEST_MAX_EPISODE_STEPS = 18000  # ticks: ExopedWalkTest-v1's 360 s at 20 ms
 
 
 class ExopedVectorEnv(VectorEnv):
@@ -63,7 +61,7 @@ class ExopedVectorEnv(VectorEnv):
         self,
         num_envs: int,
         *,
-        max_episode_steps: int | None = DEFAULT_MAX_EPISODE_STEPS,
+        max_episode_steps: int | None = MAX_EPISODE_STEPS,
         nthread: int | None = None,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         render_mode: str | None = None,

@@ -20,13 +20,13 @@ from pathlib import Path
 
 import numpy as np
 
-from exoped_env.core.body import PilotParams, leg_lengths
+from exoped_env.core.body import REFERENCE_HEIGHT, PilotParams, leg_lengths
 from exoped_env.core.gait import GaitGenerator
 from exoped_env.core.gait_sample import JOINTS
 from exoped_rl import paper, plots
 
 
-def reproduce(out: Path, height: float = 1.75) -> list[Path]:
+def reproduce(out: Path, height: float = REFERENCE_HEIGHT) -> list[Path]:
     """Write every figure into ``out``; return the paths written."""
     thigh, shank, _ = leg_lengths(PilotParams(height=height))
     written = []
@@ -132,7 +132,7 @@ def simulate(out: Path) -> tuple[list[Path], list[str]]:
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("figures/paper"), help="output folder")
-    parser.add_argument("--height", type=float, default=1.75, help="pilot height (m)")
+    parser.add_argument("--height", type=float, default=REFERENCE_HEIGHT, help="pilot height (m)")
     parser.add_argument(
         "--simulate",
         action="store_true",
