@@ -61,11 +61,6 @@ class RewardWeights:
             object.__setattr__(self, f.name, weight)
 
 
-def progress(x_before: np.ndarray, x_after: np.ndarray, dt: float) -> np.ndarray:
-    """Mean forward velocity of the pelvis over the tick (m/s)."""
-    return (x_after - x_before) / dt
-
-
 def smoothness(jerk: np.ndarray, jerk_scale: float) -> np.ndarray:
     """``-log(1 + J / jerk_scale^2)`` per env, J the mean summed squared jerk (m^2/s^6).
 
@@ -94,9 +89,7 @@ def overload(torque_sq: np.ndarray, continuous_torque: float) -> np.ndarray:
 def reward_terms(
     w: RewardWeights,
     *,
-    dt: float,
-    x_before: np.ndarray,
-    x_after: np.ndarray,
+    pelvis_speed: np.ndarray,
     jerk: np.ndarray,
     power: np.ndarray,
     winding_rise: np.ndarray,
@@ -106,9 +99,10 @@ def reward_terms(
     slip_speed: np.ndarray,
     fallen: np.ndarray,
 ) -> dict[str, np.ndarray]:
-    """The weighted reward terms of one tick, ``(N,)`` each, by name (without ``reward_``)."""
+    """The weighted reward terms of one tick, ``(N,)`` each, by name (without ``reward_``);
+    ``pelvis_speed`` is the pelvis' mean forward velocity over the tick (m/s)."""
     return {
-        "progress": w.progress_weight * progress(x_before, x_after, dt),
+        "progress": w.progress_weight * pelvis_speed,
         "smoothness": w.smoothness_weight * smoothness(jerk, w.jerk_scale),
         "effort": -w.effort_weight * power,
         "heat": w.heat_weight * heat(winding_rise, max_rise),

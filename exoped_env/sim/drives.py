@@ -73,6 +73,7 @@ class DriveTick(NamedTuple):
     audit: dict[str, np.ndarray]  # electrical_power, joint_torque_sq, torque_at_limit, ...
     current: np.ndarray  # A, motor current, (N, n_substeps, 4)
     rise: np.ndarray  # K, winding rise above ambient at each substep, (N, n_substeps, 4)
+    winding_rise: np.ndarray  # K, winding rise above ambient after the tick, (N, 4)
     winding: np.ndarray  # deg C, winding temperature after the tick, (N, 4)
 
 
@@ -123,6 +124,10 @@ class Drives:
         self.torque_limit[ids] = self.drive.peak_torque
         self.write_torque_limit()
 
+    def winding_rise(self) -> np.ndarray:
+        """The windings' rise above ambient now (K, (N, 4), a copy), as the simulations hold it."""
+        return self.physics.act[:, self.temperature_act]
+
     def write_torque_limit(self) -> None:
         """Put ``torque_limit`` into the simulations' force ranges (motor side)."""
         limit = self.torque_limit / self._gear
@@ -158,11 +163,12 @@ class Drives:
             feedback = feedback - np.where(limited, excess, 0.0)
         live = self.physics.act
         live[:, self.temperature_act] += feedback
-        winding = self.ambient + live[:, self.temperature_act]  # deg C, (N, 4)
+        winding_rise = live[:, self.temperature_act]  # K, (N, 4), a copy
+        winding = self.ambient + winding_rise  # deg C
         if self.full_limits:
             self.torque_limit = derated_torque_limit(winding, self.drive)
             self.write_torque_limit()
-        return DriveTick(audit, current, rise, winding)
+        return DriveTick(audit, current, rise, winding_rise, winding)
 
     def _audit(
         self, tau: np.ndarray, qd: np.ndarray, rise: np.ndarray

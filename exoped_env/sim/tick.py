@@ -30,12 +30,20 @@ from exoped_env.model.index import ModelIndex
 from exoped_env.model.spec import check_model_argument
 from exoped_env.sim.arms import bind_arms
 from exoped_env.sim.drives import Drives
-from exoped_env.sim.observations import inverse_scale, normalise, pilot_observation, size
+from exoped_env.sim.observations import inverse_scale, normalise, size
 from exoped_env.sim.patients import Patients, check_pilot
 from exoped_env.sim.physics import BatchPhysics
 from exoped_env.sim.setpoints import PARAMETER_UPDATES, Setpoints
 from exoped_env.sim.strides import SWING_COLUMN, stride_starts
-from exoped_env.sim.task import Task, TickOutcome
+from exoped_env.sim.task import (
+    Task,
+    TaskContext,
+    TickOutcome,
+    TickState,
+    add_sensors,
+    combine_terms,
+    observation_layout,
+)
 
 __all__ = [
     "CONTROL_DT",
@@ -81,21 +89,6 @@ class StepResult(NamedTuple):
 def _delegate(part: str, name: str, doc: str) -> property:
     """A read-only attribute of the batch that is ``name`` of its part ``part``."""
     return property(lambda self: getattr(getattr(self, part), name), doc=doc)
-
-
-def _layout(tasks: Sequence[Task]) -> dict[str, Any]:
-    """The observation structure: the tasks' entries in their order, then the pilot's."""
-    structure: dict[str, Any] = {}
-    for task in tasks:
-        structure.update(task.observation(size(structure) if structure else 0))
-    structure.update(pilot_observation(size(structure)))
-    return structure
-
-
-def _add_sensors(spec: mujoco.MjSpec, tasks: tuple[Task, ...]) -> None:
-    """Every task's sensors, added to a patient's model spec."""
-    for task in tasks:
-        task.add_sensors(spec)
 
 
 def _substeps(physics_dt: float, control_dt: float) -> int:
@@ -211,7 +204,7 @@ class ExopedBatch:
             spec_kwargs=spec_kwargs,
             arm_support=check_number("arm_support", arm_support, 0.0, 0.5),
             arm_damping=check_number("arm_damping", arm_damping, 0.0, 1000.0, "1/s"),
-            add_sensors=partial(_add_sensors, tasks=tuple(tasks)),
+            add_sensors=partial(add_sensors, tasks=tuple(tasks)),
         )
         self.model = self.patients.model
         self.index = index = ModelIndex.from_model(self.model)
@@ -232,13 +225,23 @@ class ExopedBatch:
             ambient=self.ambient,
             full_limits=drive_limits == "full",
         )
-        self.observation_structure = _layout(tasks)
+        self.observation_structure = observation_layout(tasks)
         self.n_obs = size(self.observation_structure)
         self._inverse_obs_scale = inverse_scale(self.observation_structure)
         self._set_up_rows()
         self.tasks = {task.name: task for task in tasks}
+        context = TaskContext(
+            n_envs=n,
+            dt=self.dt,
+            model=self.model,
+            index=index,
+            observation_structure=self.observation_structure,
+            physics=self.physics,
+            drive=self.drive,
+            ambient=self.ambient,
+        )
         for task in tasks:
-            task.bind(self)
+            task.bind(context)
         limits = [t.episode_ticks for t in tasks if t.episode_ticks is not None]
         self.task_ticks: int | None = min(limits) if limits else None
 
@@ -262,10 +265,9 @@ class ExopedBatch:
         self.last_tick: TickRecord | None = None
         self.last_obs = np.zeros((n, self.n_obs))
         self.episode_ticks = np.zeros(n, dtype=np.int64)  # ticks since reset
-        #: (N,) bool: the last observation is the first of a stride (an episode's first, or
-        #: its swing leg differs from the one before: ``strides.stride_starts``), so the next
-        #: tick is a stride's first; what the stride interface, ``parameter_updates="stride"``
-        #: and policies that decide per stride go by
+        #: (N,) bool: the last observation starts a stride (an episode's first, or its swing
+        #: leg changed: ``strides.stride_starts``); the stride interface, per-stride updates
+        #: and per-stride policies go by it
         self.stride_start = np.ones(n, dtype=bool)
 
     # ------------------------------------------------------------------ per-env state
@@ -416,7 +418,10 @@ class ExopedBatch:
             stride=plan["stride"][:, -1],
             x_before=x_before,
             x_after=x_after,
+            pelvis_speed=(x_after - x_before) / self.dt,
             jerk=plan["jerk"],
+            winding_rise=drives.winding_rise,
+            standing_height=self.patients.standing_height,
             audit=audit,
         )
         terminated = ~ok
@@ -427,7 +432,7 @@ class ExopedBatch:
                 terminated = terminated | ends
         terms: dict[str, np.ndarray] = {}
         for task in self.tasks.values():
-            terms = task.reward_terms(terms, outcome, terminated)
+            terms = combine_terms(terms, task.reward_terms(outcome, terminated), task.replaces())
         for task in self.tasks.values():
             task.end_tick(stepped, self.rngs)
         info: dict[str, np.ndarray] = {}
@@ -445,7 +450,7 @@ class ExopedBatch:
         info.update({f"reward_{k}": v for k, v in terms.items()})
         info.update(
             x_position=x_after,
-            x_velocity=(x_after - x_before) / self.dt,
+            x_velocity=outcome.pelvis_speed,
             **planned.info(q),
             winding_temperature=drives.winding,
             housing_temperature=self.ambient + self.drives.housing_rise,
@@ -467,12 +472,28 @@ class ExopedBatch:
         )
         return StepResult(obs, reward, terminated, info)
 
+    def tick_state(self) -> TickState:
+        """What the tasks observe of every env besides the simulations, now."""
+        gait = self.gait
+        start, end = gait.stride_start, gait.stride_end
+        planned = np.isfinite(end)
+        phase = (gait.time - start) / np.where(planned, end - start, 1.0)
+        return TickState(
+            swing=gait.swing,
+            stride_phase=np.where(planned, np.minimum(np.maximum(phase, 0.0), 1.0), 0.0),
+            gait_action=self.setpoints.gait_action(self.patients.step_length_scale),
+            winding_rise=self.drives.winding_rise(),
+            standing_height=self.patients.standing_height,
+            episode_time=self.episode_ticks * self.dt,
+        )
+
     def _observation(self) -> np.ndarray:
         """The observation of every env's current state, ``(N, n_obs)``, a new array."""
         s = self.observation_structure
         obs = np.empty((self.n_envs, self.n_obs))
+        state = self.tick_state()
         for task in self.tasks.values():
-            task.observe(obs)
+            task.observe(obs, state)
         obs[:, s["pilot_height"].index.start] = self.patients.height
         obs[:, s["pilot_mass"].index.start] = self.patients.mass
         return normalise(obs, self._inverse_obs_scale)

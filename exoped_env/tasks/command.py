@@ -1,10 +1,10 @@
 """The user's intent for N envs: a commanded walking speed, and the walking speed it is met by.
 
 The speed command adds two observation entries (the command and the filtered walking speed)
-and replaces the level task's ``reward_progress`` by ``reward_tracking``. The walking speed,
-the pelvis speed through a first-order low-pass, is kept (and reported in ``info``, with the
-command, 0 without one) whether or not there is a command: every env has this task, and
-``speed_command_range=None`` means no command.
+and pays ``reward_tracking`` in place of the level task's ``reward_progress`` (``replaces``).
+The walking speed, the pelvis speed through a first-order low-pass, is kept (and reported in
+``info``, with the command, 0 without one) whether or not there is a command: every env has
+this task, and ``speed_command_range=None`` means no command.
 """
 
 from __future__ import annotations
@@ -17,7 +17,7 @@ import numpy as np
 from exoped_env.core import rewards
 from exoped_env.core.checks import check_number, check_range
 from exoped_env.sim.observations import ObsField, fields
-from exoped_env.sim.task import Task, TickOutcome
+from exoped_env.sim.task import Task, TaskContext, TickOutcome, TickState
 
 
 @dataclass(frozen=True)
@@ -90,14 +90,14 @@ class SpeedTracking(Task):
     def observation(self, start: int) -> dict[str, ObsField]:
         return command_observation(start) if self.settings.commanded else {}
 
-    def bind(self, tick) -> None:
-        super().bind(tick)
-        n = tick.n_envs
+    def bind(self, context: TaskContext) -> None:
+        super().bind(context)
+        n = context.n_envs
         self.speed_command = np.zeros(n)  # m/s
         self.walking_speed = np.zeros(n)  # m/s, filtered
         self.episode_time = np.zeros(n)  # s
         self.next_command = np.zeros(n)  # s, episode time of the next draw
-        self._alpha = 1.0 - math.exp(-tick.dt / self.settings.speed_filter_time)
+        self._alpha = 1.0 - math.exp(-context.dt / self.settings.speed_filter_time)
 
     def reset(self, ids: np.ndarray, rngs: list[np.random.Generator]) -> None:
         """Start the episodes of envs ``ids``: still, with a first command."""
@@ -109,21 +109,21 @@ class SpeedTracking(Task):
 
     def advance(self, outcome: TickOutcome) -> None:
         """The clock and the filter, exact for the tick's mean speed held over the tick."""
-        dt = self.tick.dt
-        speed = (outcome.x_after - outcome.x_before) / dt
-        self.episode_time += dt
-        self.walking_speed += self._alpha * (speed - self.walking_speed)
+        self.episode_time += self.context.dt
+        self.walking_speed += self._alpha * (outcome.pelvis_speed - self.walking_speed)
 
-    def reward_terms(
-        self, terms: dict[str, np.ndarray], outcome: TickOutcome, terminated: np.ndarray
-    ) -> dict[str, np.ndarray]:
-        """The reward terms with the intent in place of distance (no change without one)."""
+    def reward_terms(self, outcome: TickOutcome, terminated: np.ndarray) -> dict[str, np.ndarray]:
+        """``tracking``: how closely the walking speed meets the command (none without one)."""
         s = self.settings
         if not s.commanded:
-            return terms
-        terms = {k: v for k, v in terms.items() if k != "progress"}
+            return {}
         match = rewards.tracking(self.walking_speed, self.speed_command, s.tracking_width)
-        return {"tracking": s.tracking_weight * match, **terms}
+        return {"tracking": s.tracking_weight * match}
+
+    def replaces(self) -> dict[str, str]:
+        """With a command the intent is paid in place of distance: ``tracking`` for
+        ``progress``."""
+        return {"tracking": "progress"} if self.settings.commanded else {}
 
     def info(self, outcome: TickOutcome) -> dict[str, np.ndarray]:
         return {
@@ -142,9 +142,9 @@ class SpeedTracking(Task):
         if due.any():
             self._draw(np.flatnonzero(due), rngs)
 
-    def observe(self, obs: np.ndarray) -> None:
+    def observe(self, obs: np.ndarray, state: TickState) -> None:
         if self.settings.commanded:
-            s = self.tick.observation_structure
+            s = self.context.observation_structure
             obs[:, s["speed_command"].index.start] = self.speed_command
             obs[:, s["walking_speed"].index.start] = self.walking_speed
 

@@ -18,7 +18,7 @@ from exoped_env.core.checks import check_number, check_range
 from exoped_env.core.rewards import MAX_WEIGHT
 from exoped_env.model.spec import check_model_argument
 from exoped_env.sim.observations import N_BASE_OBS, ObsField, fields
-from exoped_env.sim.task import Task, TickOutcome
+from exoped_env.sim.task import Task, TaskContext, TickOutcome, TickState
 
 SENSOR_RANGE = 3.0  # m, how far ahead the terrain sensor sees obstacles (and reports if none)
 _FRONTAL_NORMAL = 0.5  # |x| of a contact normal above which an obstacle contact is frontal
@@ -128,19 +128,19 @@ class ObstacleCourse(Task):
     def observation(self, start: int) -> dict[str, ObsField]:
         return obstacle_observation(self.settings.n_obstacles_observed, start)
 
-    def bind(self, tick) -> None:
-        super().bind(tick)
-        n, k = tick.n_envs, self.settings.n_obstacles
-        self.physics, self.index = tick.physics, tick.index
+    def bind(self, context: TaskContext) -> None:
+        super().bind(context)
+        n, k = context.n_envs, self.settings.n_obstacles
+        self.physics, self.index = context.physics, context.index
         self.obstacle_x = np.zeros((n, k))
         self.obstacle_h = np.zeros((n, k))
         self.touching = np.zeros((n, 2, k), dtype=bool)  # (env, leg, obstacle) this stride
         self.trip_stride = np.full(n, -1)
         self.trips = np.zeros(n, dtype=np.int64)
         self.new_trips = np.zeros(n, dtype=np.int64)
-        self._found_cols, self._normal_cols = _trip_sensor_columns(tick.model, k)
-        self._root_x = int(tick.index.root_qpos[0])
-        self._start = tick.observation_structure["obstacle_0_distance"].index.start
+        self._found_cols, self._normal_cols = _trip_sensor_columns(context.model, k)
+        self._root_x = int(context.index.root_qpos[0])
+        self._start = context.observation_structure["obstacle_0_distance"].index.start
 
     def reset(self, ids: np.ndarray, rngs: list[np.random.Generator]) -> None:
         """A new course for each of envs ``ids``, drawn from its generator."""
@@ -164,10 +164,8 @@ class ObstacleCourse(Task):
         new_trips[~outcome.ok] = 0
         self.new_trips = new_trips
 
-    def reward_terms(
-        self, terms: dict[str, np.ndarray], outcome: TickOutcome, terminated: np.ndarray
-    ) -> dict[str, np.ndarray]:
-        return {**terms, "trip": -self.settings.trip_penalty * self.new_trips}
+    def reward_terms(self, outcome: TickOutcome, terminated: np.ndarray) -> dict[str, np.ndarray]:
+        return {"trip": -self.settings.trip_penalty * self.new_trips}
 
     def info(self, outcome: TickOutcome) -> dict[str, np.ndarray]:
         return {"trips": self.trips.copy(), "new_trips": self.new_trips}
@@ -204,7 +202,7 @@ class ObstacleCourse(Task):
             self.obstacle_h[i, k] = float(rng.uniform(*cfg.obstacle_height_range))
             self._place(int(i), np.array([k]))
 
-    def observe(self, obs: np.ndarray) -> None:
+    def observe(self, obs: np.ndarray, state: TickState) -> None:
         """Fill the obstacle entries of ``obs`` (N, n_obs), unscaled: distance from the hip to
         the near face and height of the next obstacles the rear foot has not passed, as far as
         the sensor sees (else its range and 0)."""

@@ -13,7 +13,7 @@ import numpy as np
 
 from exoped_env.core.checks import check_number
 from exoped_env.sim.observations import ObsField, fields
-from exoped_env.sim.task import Task
+from exoped_env.sim.task import Task, TaskContext, TickState
 
 
 @dataclass(frozen=True)
@@ -43,15 +43,15 @@ class WalkTestClock(Task):
     def observation(self, start: int) -> dict[str, ObsField]:
         return elapsed_time_observation(start, self.settings.test_duration)
 
-    def bind(self, tick) -> None:
-        super().bind(tick)
-        check_number("test_duration", self.settings.test_duration, tick.dt, 86400.0, "s")
-        self._ticks = int(round(self.settings.test_duration / tick.dt))
-        self._column = tick.observation_structure["elapsed_time"].index.start
+    def bind(self, context: TaskContext) -> None:
+        super().bind(context)
+        check_number("test_duration", self.settings.test_duration, context.dt, 86400.0, "s")
+        self._ticks = int(round(self.settings.test_duration / context.dt))
+        self._column = context.observation_structure["elapsed_time"].index.start
 
     @property
     def episode_ticks(self) -> int:
         return self._ticks
 
-    def observe(self, obs: np.ndarray) -> None:
-        obs[:, self._column] = self.tick.episode_ticks * self.tick.dt
+    def observe(self, obs: np.ndarray, state: TickState) -> None:
+        obs[:, self._column] = state.episode_time

@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,10 +18,7 @@ from exoped_env.core.checks import check_number
 from exoped_env.core.gait_sample import RIGHT
 from exoped_env.core.rewards import RewardWeights, reward_terms
 from exoped_env.sim.observations import BASE_OBSERVATION, ObsField
-from exoped_env.sim.task import Task, TickOutcome
-
-if TYPE_CHECKING:
-    from exoped_env.sim.tick import ExopedBatch
+from exoped_env.sim.task import Task, TaskContext, TickOutcome, TickState
 
 _TOUCH_FORCE = 1.0  # N: a sole half touches the ground above this normal force
 _SLIP_DEADBAND = 0.01  # m/s: slower sliding is the soft contact's creep, not slip
@@ -56,20 +52,24 @@ class LevelWalking(Task):
         assert start == 0, "level walking's entries come first"
         return dict(BASE_OBSERVATION)
 
-    def bind(self, tick: ExopedBatch) -> None:
-        super().bind(tick)
-        index = tick.index
+    def bind(self, context: TaskContext) -> None:
+        super().bind(context)
+        index = context.index
         self.root_x, self.root_z, self.root_pitch = (int(i) for i in index.root_qpos)
         self._root_x_dof, _, self._root_pitch_dof = (int(i) for i in index.root_qvel)
         self._touch_cols = np.asarray(index.sole_touch_sensors)  # (2, 2)
         self._slipvel_cols = np.asarray(index.sole_velocity_sensors)  # (2, 2), x columns
-        self.slip = {"slip_speed": np.zeros(tick.n_envs), "slip": np.zeros(tick.n_envs)}
+        self._joint_qpos, self._joint_qvel = index.joint_qpos, index.joint_qvel
+        self._ankle_sites = index.ankle_sites
+        drive = context.drive
+        self._max_rise = drive.motor.max_winding_temperature - context.ambient  # K
+        self.slip = {"slip_speed": np.zeros(context.n_envs), "slip": np.zeros(context.n_envs)}
 
-    def fallen(self) -> np.ndarray:
-        """(N,) bool: the pilot has fallen (by the simulations' current state)."""
-        qpos, s = self.tick.physics.qpos, self.settings
-        standing = self.tick.patients.standing_height
-        return (qpos[:, self.root_z] < s.fall_height * standing) | (
+    def fallen(self, standing_height: np.ndarray) -> np.ndarray:
+        """(N,) bool: the pilot has fallen, by the simulations' current state and each
+        pilot's standing pelvis height (m, (N,))."""
+        qpos, s = self.context.physics.qpos, self.settings
+        return (qpos[:, self.root_z] < s.fall_height * standing_height) | (
             np.abs(qpos[:, self.root_pitch]) > s.max_pitch
         )
 
@@ -82,65 +82,48 @@ class LevelWalking(Task):
         # (N, n, 2): per foot, m/s
         sliding = np.where(touch & (vx > _SLIP_DEADBAND), vx, 0.0).max(axis=3)
         slip_speed = sliding.sum(axis=2).sum(axis=1) / sensors.shape[1]
-        self.slip = {"slip_speed": slip_speed, "slip": slip_speed * self.tick.dt}
-        self._fallen = outcome.ok & self.fallen()
+        self.slip = {"slip_speed": slip_speed, "slip": slip_speed * self.context.dt}
+        self._fallen = outcome.ok & self.fallen(outcome.standing_height)
 
     def terminated(self, outcome: TickOutcome) -> np.ndarray:
         return self._fallen
 
-    def reward_terms(
-        self, terms: dict[str, np.ndarray], outcome: TickOutcome, terminated: np.ndarray
-    ) -> dict[str, np.ndarray]:
+    def reward_terms(self, outcome: TickOutcome, terminated: np.ndarray) -> dict[str, np.ndarray]:
         """The level task's named reward terms (``exoped_env.core.rewards.reward_terms``)."""
-        tick = self.tick
         audit = outcome.audit
-        drive = tick.drive
-        return {
-            **terms,
-            **reward_terms(
-                self.settings,
-                dt=tick.dt,
-                x_before=outcome.x_before,
-                x_after=outcome.x_after,
-                jerk=outcome.jerk,
-                power=audit["electrical_power"],
-                winding_rise=tick.physics.act[:, tick.drives.temperature_act],
-                max_rise=drive.motor.max_winding_temperature - tick.ambient,
-                torque_sq=audit["joint_torque_sq"],
-                continuous_torque=drive.continuous_torque,
-                slip_speed=self.slip["slip_speed"],
-                fallen=terminated,
-            ),
-        }
+        return reward_terms(
+            self.settings,
+            pelvis_speed=outcome.pelvis_speed,
+            jerk=outcome.jerk,
+            power=audit["electrical_power"],
+            winding_rise=outcome.winding_rise,
+            max_rise=self._max_rise,
+            torque_sq=audit["joint_torque_sq"],
+            continuous_torque=self.context.drive.continuous_torque,
+            slip_speed=self.slip["slip_speed"],
+            fallen=terminated,
+        )
 
     def info(self, outcome: TickOutcome) -> dict[str, np.ndarray]:
         return {"fallen": self._fallen, **self.slip}
 
-    def observe(self, obs: np.ndarray) -> None:
+    def observe(self, obs: np.ndarray, state: TickState) -> None:
         """Fill the base entries of ``obs`` (N, n_obs), unscaled."""
-        tick = self.tick
-        p, gait, s = tick.physics, tick.gait, tick.observation_structure
+        p, s = self.context.physics, self.context.observation_structure
         qpos, qvel = p.qpos, p.qvel
-        obs[:, s["joint_angles"].index] = qpos[:, tick.index.joint_qpos]
-        obs[:, s["joint_velocities"].index] = qvel[:, tick.index.joint_qvel]
+        obs[:, s["joint_angles"].index] = qpos[:, self._joint_qpos]
+        obs[:, s["joint_velocities"].index] = qvel[:, self._joint_qvel]
         hip_x, hip_z = qpos[:, self.root_x], qpos[:, self.root_z]
         # root_pitch turns about -y like the other hinges: forward lean is its negative
         obs[:, s["torso_pitch"].index.start] = -qpos[:, self.root_pitch]
         obs[:, s["torso_pitch_rate"].index.start] = -qvel[:, self._root_pitch_dof]
-        obs[:, s["pelvis_height"].index.start] = hip_z - tick.patients.standing_height
+        obs[:, s["pelvis_height"].index.start] = hip_z - state.standing_height
         obs[:, s["pelvis_velocity"].index.start] = qvel[:, self._root_x_dof]
-        obs[:, s["swing_leg"].index.start] = np.where(gait.swing == RIGHT, 1.0, -1.0)
-        start, end = gait.stride_start, gait.stride_end
-        planned = np.isfinite(end)
-        phase = (gait.time - start) / np.where(planned, end - start, 1.0)
-        obs[:, s["stride_phase"].index.start] = np.where(
-            planned, np.minimum(np.maximum(phase, 0.0), 1.0), 0.0
-        )
-        obs[:, s["gait_parameters"].index] = tick.setpoints.gait_action(
-            tick.patients.step_length_scale
-        )
-        ankles = p.site_xpos[:, tick.index.ankle_sites]  # (N, 2, 3)
+        obs[:, s["swing_leg"].index.start] = np.where(state.swing == RIGHT, 1.0, -1.0)
+        obs[:, s["stride_phase"].index.start] = state.stride_phase
+        obs[:, s["gait_parameters"].index] = state.gait_action
+        ankles = p.site_xpos[:, self._ankle_sites]  # (N, 2, 3)
         a = s["ankles"].index.start
         obs[:, a : a + 4 : 2] = ankles[:, :, 0] - hip_x[:, None]
         obs[:, a + 1 : a + 4 : 2] = ankles[:, :, 2] - hip_z[:, None]
-        obs[:, s["winding_temperature"].index] = p.act[:, tick.drives.temperature_act]
+        obs[:, s["winding_temperature"].index] = state.winding_rise

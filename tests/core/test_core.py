@@ -80,9 +80,7 @@ USE_THE_CORE = textwrap.dedent(
     assert np.all(limits.upper > 0.0) and np.all(limits.lower < 0.0)
     terms = reward_terms(
         RewardWeights(),
-        dt=0.2,
-        x_before=np.zeros(1),
-        x_after=samples[-1].position[None, 0],  # hip_x
+        pelvis_speed=samples[-1].position[None, 0] / 0.2,  # hip_x over the 0.2 s
         jerk=np.stack([s.jerk for s in samples])[None],  # (N, n_substeps, 6)
         power=np.full(1, 50.0),
         winding_rise=np.full((1, 4), 0.1),

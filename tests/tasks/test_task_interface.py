@@ -36,21 +36,22 @@ class Upright(Task):
     def observation(self, start):
         return fields([("pitch_deg", 1, "deg", 90.0, "torso pitch")], start)
 
-    def bind(self, tick):
-        super().bind(tick)
-        self.pitch = np.zeros(tick.n_envs)
-        self._column = tick.observation_structure["pitch_deg"].index.start
+    def bind(self, context):
+        super().bind(context)
+        self.pitch = np.zeros(context.n_envs)
+        self._column = context.observation_structure["pitch_deg"].index.start
 
     def advance(self, outcome):
-        self.pitch = np.degrees(self.tick.physics.qpos[:, self.tick.index.root_qpos[2]])
+        qpos = self.context.physics.qpos
+        self.pitch = np.degrees(qpos[:, self.context.index.root_qpos[2]])
 
-    def reward_terms(self, terms, outcome, terminated):
-        return {**terms, "upright": -self.settings.upright_weight * np.abs(self.pitch)}
+    def reward_terms(self, outcome, terminated):
+        return {"upright": -self.settings.upright_weight * np.abs(self.pitch)}
 
     def info(self, outcome):
         return {"pitch_deg": self.pitch.copy()}
 
-    def observe(self, obs):
+    def observe(self, obs, state):
         obs[:, self._column] = self.pitch
 
     @property

@@ -9,7 +9,7 @@ import pytest
 
 from exoped_env.envs.exoped import ExopedEnv
 from exoped_env.envs.face import make_core
-from exoped_env.sim.task import TickOutcome
+from exoped_env.sim.task import TickOutcome, combine_terms
 from exoped_env.tasks.command import SpeedCommand, SpeedTracking
 
 
@@ -25,7 +25,10 @@ def _outcome(speed: np.ndarray, dt: float) -> TickOutcome:
         stride=np.zeros(n, dtype=np.int64),
         x_before=np.zeros(n),
         x_after=speed * dt,
+        pelvis_speed=speed,
         jerk=np.zeros((n, 1, 6)),
+        winding_rise=np.zeros((n, 4)),
+        standing_height=np.ones(n),
         audit={},
     )
 
@@ -64,18 +67,30 @@ def test_tracking_replaces_progress_first_and_pays_the_bell_curve():
     task: SpeedTracking = core.tasks["command"]
     task.speed_command[:] = [0.2, 0.2]
     task.walking_speed[:] = [0.2, 0.3]
-    terms = {"progress": np.ones(2), "fall": np.zeros(2)}
-    out = task.reward_terms(terms, _outcome(np.zeros(2), core.dt), np.zeros(2, dtype=bool))
-    assert list(out) == ["tracking", "fall"] and "progress" in terms  # the input is kept
+    own = task.reward_terms(_outcome(np.zeros(2), core.dt), np.zeros(2, dtype=bool))
+    assert list(own) == ["tracking"] and task.replaces() == {"tracking": "progress"}
     w, width = task.settings.tracking_weight, task.settings.tracking_width
-    np.testing.assert_allclose(out["tracking"], [w, w * math.exp(-((0.1 / width) ** 2))])
+    np.testing.assert_allclose(own["tracking"], [w, w * math.exp(-((0.1 / width) ** 2))])
+    # the tick puts it in the place of progress; the terms before are kept as they were
+    terms = {"progress": np.ones(2), "fall": np.zeros(2)}
+    out = combine_terms(terms, own, task.replaces())
+    assert list(out) == ["tracking", "fall"] and "progress" in terms
+    assert out["tracking"] is own["tracking"]
+
+
+def test_a_term_that_replaces_one_no_earlier_task_pays_is_an_error():
+    with pytest.raises(ValueError, match="'tracking' replaces 'progress', which no earlier task"):
+        combine_terms({"fall": np.zeros(1)}, {"tracking": np.ones(1)}, {"tracking": "progress"})
+    # terms that replace nothing are added at the end
+    out = combine_terms({"fall": np.zeros(1)}, {"trip": np.ones(1)}, {})
+    assert list(out) == ["fall", "trip"]
 
 
 def test_without_a_command_the_terms_and_observation_are_unchanged():
     core = _tick(1, speed_command_range=None)
     task: SpeedTracking = core.tasks["command"]
-    terms = {"progress": np.ones(1)}
-    assert task.reward_terms(terms, _outcome(np.zeros(1), core.dt), np.zeros(1, bool)) is terms
+    assert task.reward_terms(_outcome(np.zeros(1), core.dt), np.zeros(1, bool)) == {}
+    assert task.replaces() == {}
     assert task.observation(25) == {} and "speed_command" not in core.observation_structure
     task.reset(np.arange(1), core.rngs)
     assert task.speed_command[0] == 0.0  # info reports 0: no command

@@ -48,7 +48,7 @@ def test_the_course_is_drawn_within_its_ranges_and_placed_in_the_model():
 
 def _sensors(course: ObstacleCourse, n: int, hits: list[tuple[int, int, int, float]]):
     """Sensor rows of one physics step: (env, leg, obstacle, normal x) contacts."""
-    data = np.zeros((n, 1, course.tick.model.nsensordata))
+    data = np.zeros((n, 1, course.context.model.nsensordata))
     for env, leg, k, normal in hits:
         data[env, 0, course._found_cols[leg, k]] = 1.0
         data[env, 0, course._normal_cols[leg, k]] = normal
@@ -86,12 +86,12 @@ def test_the_readings_are_the_next_near_faces_within_the_sensor_range():
     course.obstacle_x[0, 2] = 1.5 + 3.0 + 0.5 * depth + 1.0
     course.obstacle_h[0] = [0.03, 0.04, 0.05]
     obs = np.zeros((1, core.n_obs))
-    course.observe(obs)
+    course.observe(obs, core.tick_state())
     hip = core.physics.qpos[0, core.index.root_qpos[0]]
     start = core.observation_structure["obstacle_0_distance"].index.start
     np.testing.assert_allclose(
         obs[0, start : start + 4], [0.9 - depth / 2 - hip, 0.03, 2.0 - depth / 2 - hip, 0.04]
     )
     course.obstacle_x[0, 1] = 10.0  # now out of range: the sensor's range and height 0
-    course.observe(obs)
+    course.observe(obs, core.tick_state())
     np.testing.assert_allclose(obs[0, start + 2 : start + 4], [3.0, 0.0])
