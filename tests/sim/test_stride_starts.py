@@ -35,10 +35,10 @@ class RandomStrides(StrideHeld):
         return super()._values(observations, starts)
 
     def _choose(self, observations: np.ndarray, rows: np.ndarray) -> np.ndarray:
-        (ls0, ls1), (hs0, hs1), (ts0, ts1) = (
-            self.action_map.step_length,
+        ls1, (hs0, hs1), ts0 = (
+            self.action_map.step_length[1],
             self.action_map.clearance,
-            self.action_map.step_time,
+            self.action_map.step_time[0],
         )
         step_time = ts0 if self.chosen < GRID_STRIDES else self.rng.uniform(ts0, 2.0)
         self.chosen += 1
