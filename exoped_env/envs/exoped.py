@@ -105,7 +105,9 @@ class ExopedEnv(ExopedFace):
     ``ts`` counts from the start of the current stride, and a cut that would end the stride
     now ends it ``min_remaining`` later instead. With ``parameter_updates="stride"`` an
     action is taken only on the first tick of each stride and held to the stride's end (the
-    agent still acts every tick; the parameters in force are in the observation). Joint
+    agent still acts every tick; the parameters in force are in the observation). A stride
+    starts at an episode's first tick and after each observation whose swing leg changed
+    (``exoped_env.sim.strides.StrideStarts``; the env's ``core.stride_start``). Joint
     setpoints are clamped to the joint limits, and the drives cannot exceed their voltage,
     current and thermal limits, whatever the action.
 
@@ -187,7 +189,7 @@ class ExopedEnv(ExopedFace):
     | clearance_unreachable | the swing foot was already above the asked clearance | - |
     | tracking_error | RMS joint setpoint minus joint angle over the tick | rad |
     | jerk_sq | summed squared jerk of the six planned trajectories, mean over the tick | m^2/s^6 |
-    | stride, fallen | index of the stride; the pilot fell | - |
+    | stride, fallen | index of the stride at the tick's last physics step; the pilot fell | - |
     | winding_temperature, housing_temperature | per motor | deg C |
     | torque_limit | the driver's current limit after derating, joint side (4,) | N m |
     | joint_torque_sq | mean squared joint torque over the tick (4,) | N^2 m^2 |
