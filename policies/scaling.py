@@ -53,7 +53,7 @@ class ScalingRule(PilotAndCommand):
         scales = self.step_length_scales(observations[rows]).tolist()
         out = np.empty((rows.size, 3))
         for j, (height, speed) in enumerate(zip(heights.tolist(), speeds.tolist(), strict=True)):
-            lengths = leg_lengths(PilotParams(height=height, mass=70.0))
+            lengths = leg_lengths(PilotParams(height=height))  # Winter: height alone
             low, high = ls_low * scales[j], ls_high * scales[j]  # this pilot's range
             if speed <= 1e-3:  # stop: feet together, slowly
                 out[j] = (max(low, 0.0), self.clearance, ts_high)
