@@ -227,7 +227,7 @@ class ExopedEnv(ExopedFace):
     | pilot_height_range | (1.55, 1.95) | m | else a pilot per episode, height uniform here |
     | pilot_bmi_range | (18.5, 30.0) | kg/m^2 | and body mass index uniform here |
     | physics_dt | 0.001 | s | physics and driver PID step |
-    | control_dt | 0.02 | s | agent's step; an integer multiple of physics_dt |
+    | control_dt | 0.02 | s | agent's step; a multiple of physics_dt, at most step_time_range[0] |
     | step_length_range | (0.0, 0.9) | m | action range of Ls (1.75 m pilot; scaled) |
     | clearance_range | (0.02, 0.2) | m | action range of Hs |
     | step_time_range | (0.7, 4.0) | s | action range of ts |
