@@ -105,7 +105,9 @@ class ExopedEnv(ExopedFace):
     ``ts`` counts from the start of the current stride, and a cut that would end the stride
     now ends it ``min_remaining`` later instead. With ``parameter_updates="stride"`` an
     action is taken only on the first tick of each stride and held to the stride's end (the
-    agent still acts every tick; the parameters in force are in the observation). Joint
+    agent still acts every tick; the parameters in force are in the observation). A stride
+    starts at an episode's first tick and after each observation whose swing leg changed
+    (``exoped_env.sim.strides.StrideStarts``; the env's ``core.stride_start``). Joint
     setpoints are clamped to the joint limits, and the drives cannot exceed their voltage,
     current and thermal limits, whatever the action.
 
@@ -187,7 +189,7 @@ class ExopedEnv(ExopedFace):
     | clearance_unreachable | the swing foot was already above the asked clearance | - |
     | tracking_error | RMS joint setpoint minus joint angle over the tick | rad |
     | jerk_sq | summed squared jerk of the six planned trajectories, mean over the tick | m^2/s^6 |
-    | stride, fallen | index of the stride; the pilot fell | - |
+    | stride, fallen | index of the stride at the tick's last physics step; the pilot fell | - |
     | winding_temperature, housing_temperature | per motor | deg C |
     | torque_limit | the driver's current limit after derating, joint side (4,) | N m |
     | joint_torque_sq | mean squared joint torque over the tick (4,) | N^2 m^2 |
@@ -225,7 +227,7 @@ class ExopedEnv(ExopedFace):
     | pilot_height_range | (1.55, 1.95) | m | else a pilot per episode, height uniform here |
     | pilot_bmi_range | (18.5, 30.0) | kg/m^2 | and body mass index uniform here |
     | physics_dt | 0.001 | s | physics and driver PID step |
-    | control_dt | 0.02 | s | agent's step; an integer multiple of physics_dt |
+    | control_dt | 0.02 | s | agent's step; a multiple of physics_dt, at most step_time_range[0] |
     | step_length_range | (0.0, 0.9) | m | action range of Ls (1.75 m pilot; scaled) |
     | clearance_range | (0.02, 0.2) | m | action range of Hs |
     | step_time_range | (0.7, 4.0) | s | action range of ts |

@@ -16,13 +16,14 @@ import argparse
 import sys
 from pathlib import Path
 
+from exoped_env.core.body import REFERENCE_HEIGHT
 from exoped_rl.paper.figures import reproduce, simulate
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     parser.add_argument("--out", type=Path, default=Path("figures/paper"), help="output folder")
-    parser.add_argument("--height", type=float, default=1.75, help="pilot height (m)")
+    parser.add_argument("--height", type=float, default=REFERENCE_HEIGHT, help="pilot height (m)")
     parser.add_argument(
         "--simulate",
         action="store_true",

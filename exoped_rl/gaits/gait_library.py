@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from exoped_env import MAX_EPISODE_STEPS
 from exoped_env.core import rewards
 from exoped_env.envs.exoped import ExopedEnv
 from exoped_env.envs.face import keyword_defaults
@@ -44,7 +45,7 @@ def returns_by_command(
     height: float,
     gaits: Sequence[tuple[float, float, float]],
     commands: Sequence[float],
-    ticks: int = 1000,
+    ticks: int = MAX_EPISODE_STEPS,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """For a pilot of ``height`` (m, BMI 24), the return of each gait (rows; Ls of the
     1.75 m pilot, scaled with height as the action range is) for each held command
@@ -97,7 +98,7 @@ def _returns(
 
 
 def build(
-    ticks: int = 1000, gaits: Sequence[tuple[float, float, float]] | None = None
+    ticks: int = MAX_EPISODE_STEPS, gaits: Sequence[tuple[float, float, float]] | None = None
 ) -> dict[str, Any]:
     """The finer library (the JSON layout of ``policies/data/gait_library.json``)."""
     grid = (

@@ -9,6 +9,8 @@ from collections.abc import Callable
 
 import numpy as np
 
+from exoped_env import MAX_EPISODE_STEPS
+from exoped_env.core.body import REFERENCE_HEIGHT
 from exoped_env.core.gait_params import GaitParams
 from exoped_env.envs.exoped import ExopedEnv
 from exoped_env.envs.rollout import Step, rollout
@@ -18,7 +20,7 @@ Policy = Callable[[int, np.random.Generator], np.ndarray]
 
 
 def run(
-    env: ExopedEnv, policy: Policy, ticks: int = 1000, seed: int = 0
+    env: ExopedEnv, policy: Policy, ticks: int = MAX_EPISODE_STEPS, seed: int = 0
 ) -> tuple[float, dict[str, float], int, float, float]:
     """One episode of ``env`` from ``reset(seed)`` driven by ``policy`` for at most ``ticks``:
     its return, the sum of each term of the env's reward (``reward_<name>`` of its info, by
@@ -70,7 +72,7 @@ def cases(env: ExopedEnv) -> dict[str, Policy]:
 
 def scale_table() -> tuple[list[str], list[list[str]]]:
     """Header and rows of the table: a row per gait of ``cases`` on the reference pilot."""
-    env = ExopedEnv(pilot_height=1.75)  # the reference pilot: the action map's scale is 1
+    env = ExopedEnv(pilot_height=REFERENCE_HEIGHT)  # the action map's scale is 1 for it
     rows, terms = [], None
     for name, policy in cases(env).items():
         total, sums, ticks, x, hot = run(env, policy)

@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from exoped_env.core.body import PilotParams, leg_lengths
+from exoped_env.core.body import REFERENCE_HEIGHT, PilotParams, leg_lengths
 from exoped_env.core.gait import GaitGenerator
 from exoped_env.core.gait_sample import JOINTS
 from exoped_rl.evaluate import plots
@@ -25,7 +25,7 @@ from exoped_rl.evaluate.tables import markdown
 from exoped_rl.paper import experiments as paper
 
 
-def reproduce(out: Path, height: float = 1.75) -> list[Path]:
+def reproduce(out: Path, height: float = REFERENCE_HEIGHT) -> list[Path]:
     """Write every figure into ``out``; return the paths written."""
     thigh, shank, _ = leg_lengths(PilotParams(height=height))
     written = []
