@@ -42,13 +42,25 @@ from exoped_rl.config.validation import (
 
 @functools.cache
 def _parameters(entry: Learner) -> dict[str, inspect.Parameter]:
-    parameters = inspect.signature(entry.algorithm_class().__init__, eval_str=True).parameters
+    """The constructor's keyword parameters; through a ``**kwargs`` it passes on, those of the
+    next constructor up the class's MRO too (the parent's, for arguments it does not set)."""
     variadic = (inspect.Parameter.VAR_POSITIONAL, inspect.Parameter.VAR_KEYWORD)
-    return {n: p for n, p in parameters.items() if n != "self" and p.kind not in variadic}
+    found: dict[str, inspect.Parameter] = {}
+    for cls in entry.algorithm_class().__mro__:
+        if "__init__" not in vars(cls):
+            continue
+        parameters = inspect.signature(cls.__init__, eval_str=True).parameters
+        for name, p in parameters.items():
+            if name != "self" and p.kind not in variadic:
+                found.setdefault(name, p)
+        if all(p.kind != inspect.Parameter.VAR_KEYWORD for p in parameters.values()):
+            break
+    return found
 
 
 def constructor_parameters(algo: str) -> dict[str, inspect.Parameter]:
-    """The keyword parameters of the constructor of ``algo``'s class (not ``**kwargs``)."""
+    """The keyword parameters of the constructor of ``algo``'s class, with those it passes
+    on through ``**kwargs`` (its parent's)."""
     return _parameters(learner(algo))
 
 

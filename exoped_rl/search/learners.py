@@ -73,22 +73,23 @@ class PairedSearch(BaseAlgorithm):
         self,
         policy: str | type[BasePolicy],
         env: VecEnv | None,
-        learning_rate: float,
-        episodes: int,
-        obs_clip: float,
-        features: Sequence[str] | None,
-        init: str,
-        init_episodes: int,
-        policy_kwargs: dict[str, Any] | None,
-        tensorboard_log: str | None,
-        seed: int | None,
-        verbose: int,
-        device: str,
+        episodes: int = 4,
+        obs_clip: float = 5.0,
+        features: list[str] | None = None,
+        init: str = "zero",
+        init_episodes: int = 8,
+        policy_kwargs: dict[str, Any] | None = None,
+        tensorboard_log: str | None = None,
+        seed: int | None = None,
+        verbose: int = 0,
+        device: str = "cpu",
     ) -> None:
+        # the hyperparameters both searches take; a subclass passes them on as ``**kwargs``
+        # (the config reads them from here) and sets a learning rate of its own if it has one
         super().__init__(
             policy,
             env,
-            learning_rate=learning_rate,
+            learning_rate=0.0,
             policy_kwargs=policy_kwargs,
             tensorboard_log=tensorboard_log,
             verbose=verbose,
@@ -279,22 +280,11 @@ class PairedARS(PairedSearch):
         n_directions: int = 8,
         n_top: int | None = None,
         noise_std: float = 0.03,
-        episodes: int = 4,
-        obs_clip: float = 5.0,
-        features: list[str] | None = None,
-        init: str = "zero",
-        init_episodes: int = 8,
-        policy_kwargs: dict[str, Any] | None = None,
-        tensorboard_log: str | None = None,
-        seed: int | None = None,
-        verbose: int = 0,
-        device: str = "cpu",
         _init_setup_model: bool = True,
+        **kwargs: Any,
     ) -> None:
-        super().__init__(
-            policy, env, learning_rate, episodes, obs_clip, features, init, init_episodes,
-            policy_kwargs, tensorboard_log, seed, verbose, device,
-        )  # fmt: skip
+        super().__init__(policy, env, **kwargs)
+        self.learning_rate = learning_rate
         self.n_directions = int(n_directions)
         self.n_top = self.n_directions if n_top is None else int(n_top)
         if not 1 <= self.n_top <= self.n_directions:
@@ -351,22 +341,10 @@ class PairedCMAES(PairedSearch):
         env: VecEnv | None,
         popsize: int = 12,
         sigma0: float = 0.1,
-        episodes: int = 4,
-        obs_clip: float = 5.0,
-        features: list[str] | None = None,
-        init: str = "zero",
-        init_episodes: int = 8,
-        policy_kwargs: dict[str, Any] | None = None,
-        tensorboard_log: str | None = None,
-        seed: int | None = None,
-        verbose: int = 0,
-        device: str = "cpu",
         _init_setup_model: bool = True,
+        **kwargs: Any,
     ) -> None:
-        super().__init__(
-            policy, env, 0.0, episodes, obs_clip, features, init, init_episodes,
-            policy_kwargs, tensorboard_log, seed, verbose, device,
-        )  # fmt: skip
+        super().__init__(policy, env, **kwargs)
         self.popsize, self.sigma0 = int(popsize), float(sigma0)
         self.es: Any = None  # the search's state at the generation's start
         self._asked: Any = None  # the copy a generation asks and tells

@@ -5,7 +5,6 @@ it names the study's chosen setup)."""
 
 from __future__ import annotations
 
-import inspect
 from pathlib import Path
 from typing import Any
 
@@ -13,7 +12,7 @@ import pytest
 
 from exoped_rl.config import config_from_dict, load_config, resolved, with_env_kwargs
 from exoped_rl.config.env_kwargs import env_parameters, resolved_env_kwargs
-from exoped_rl.config.learners import algorithm_class
+from exoped_rl.config.hyperparams import constructor_parameters
 from exoped_rl.config.sources import dump_yaml, load_yaml
 from exoped_rl.studies.job import load_job
 from exoped_rl.train.algorithms import algorithm_kwargs
@@ -221,7 +220,7 @@ def _typed(kwargs: dict[str, Any]) -> dict[str, tuple[str, Any]]:
 
 def _effective(algo: str, kwargs: dict[str, Any]) -> dict[str, tuple[str, Any]]:
     """What the constructor works with: its defaults updated by ``kwargs``."""
-    parameters = inspect.signature(algorithm_class(algo).__init__).parameters
+    parameters = constructor_parameters(algo)  # with those passed on through **kwargs
     assert set(kwargs) <= set(parameters), set(kwargs) - set(parameters)
     defaults = {n: p.default for n, p in parameters.items() if p.default is not p.empty}
     return _typed({**defaults, **kwargs})

@@ -35,8 +35,8 @@ BUILT_IN = ("ppo", "sac", "td3", "tqc", "crossq", "ars", "cmaes")
 
 
 class StubPPO(PPO):
-    """PPO with a hyperparameter of its own (kept and saved, not used) and only the PPO
-    arguments of its signature a config may set (the rest are PPO's defaults)."""
+    """PPO with a hyperparameter of its own (kept and saved, not used); PPO's other
+    arguments pass through ``**kwargs``, so a config may set them too."""
 
     def __init__(
         self,
@@ -52,6 +52,13 @@ class StubPPO(PPO):
             policy, env, n_steps=n_steps, batch_size=batch_size, n_epochs=n_epochs, **kwargs
         )
         self.stub_gain = stub_gain
+
+
+class NoGammaPPO(PPO):
+    """PPO whose signature names a few arguments and passes nothing else on (no gamma)."""
+
+    def __init__(self, policy: Any, env: Any, n_steps: int = 2048, batch_size: int = 64) -> None:
+        super().__init__(policy, env, n_steps=n_steps, batch_size=batch_size)
 
 
 @pytest.fixture
@@ -85,11 +92,12 @@ def test_a_registered_learner_is_accepted_by_configs(stub):
     config = config_from_dict({**STUB, "hyperparams": {"stub_gain": 0.5, "n_steps": 32}})
     hp = config.hyperparams
     assert type(hp) is hyperparams_model("stub")
-    # its constructor's arguments (not **kwargs) and their defaults, our own keys beside
+    # its constructor's arguments and their defaults, then PPO's that it passes on through
+    # **kwargs (PPO's defaults), our own keys beside
     assert (hp.stub_gain, hp.n_steps, hp.batch_size, hp.n_epochs) == (0.5, 32, 64, 10)
-    assert set(type(hp).model_fields) - {"stub_gain", "n_steps", "batch_size", "n_epochs"} == {
-        "lr_schedule", "warmup", "warmup_std", "initial_std", "actor_delay"
-    }  # fmt: skip
+    assert (hp.gae_lambda, hp.clip_range) == (0.95, 0.2)
+    ppo = set(hyperparams_model("ppo").model_fields)
+    assert set(type(hp).model_fields) == ppo | {"stub_gain"}
     assert "'cmaes', 'stub', got 'stubb'" in _error({**STUB, "algo": "stubb"})
 
 
@@ -100,7 +108,8 @@ def test_a_registered_learner_is_accepted_by_configs(stub):
         ({"stub_gain": "high"}, "hyperparams.stub_gain must be a number, got 'high'"),
         ({"n_steps": 1}, "hyperparams.n_steps must be >= 2, got 1"),
         ({"batch_size": 2.5}, "hyperparams.batch_size must be an integer, got 2.5"),
-        ({"gae_lambda": 0.9}, "hyperparams.gae_lambda: unknown key"),  # PPO's, not in its signature
+        ({"gae_lambda": "x"}, "hyperparams.gae_lambda must be a number"),  # through **kwargs
+        ({"gae_lambda_": 0.9}, "hyperparams.gae_lambda_: unknown key"),
         ({"n_steps": 8}, "hyperparams.batch_size (64) must be <= hyperparams.n_steps * env.n_envs"),
     ],
 )
@@ -117,10 +126,14 @@ def test_the_entry_decides_the_policy_keys_and_the_normalisation(stub):
     )
     message = _error({**STUB, "policy": {"net_arch": {"pi": [8], "qf": [8]}}})
     assert message == "policy.net_arch for stub must have the keys ['pi', 'vf'], got ['pi', 'qf']"
-    # VecNormalize discounts with the learner's gamma, which the stub's signature lacks
-    assert _error({**STUB, "normalize": {"obs": True}}).startswith(
-        "normalize needs the discount hyperparams.gamma, which stub has not"
-    )
+    # VecNormalize discounts with the learner's gamma, which a signature without it lacks
+    register(Learner(name="stub_no_gamma", cls=NoGammaPPO, saved_keys=("no_gamma",)))
+    try:
+        assert _error({**STUB, "algo": "stub_no_gamma", "normalize": {"obs": True}}).startswith(
+            "normalize needs the discount hyperparams.gamma, which stub_no_gamma has not"
+        )
+    finally:
+        unregister("stub_no_gamma")
     assert _error({**STUB, "hyperparams": {"warmup": "base"}}) == (
         "hyperparams.warmup applies to the off-policy learners (sac, td3, tqc, crossq), not stub"
     )
