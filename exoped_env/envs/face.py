@@ -63,7 +63,7 @@ class ExopedFace(gym.Env):
 
     metadata = {"render_modes": ["human", "rgb_array"], "render_fps": 50}
     #: the tasks the env is made of, in the order the tick calls them (``exoped_env.tasks``)
-    tasks: ClassVar[tuple[type[Task], ...]] = ()
+    tasks: ClassVar[tuple[type[Task] | str, ...]] = ()  # classes or "module:Class"
 
     def _set_up(self, kwargs: dict[str, Any]) -> None:
         """Check the face's own arguments, then build the tick of one env."""

@@ -127,10 +127,12 @@ class Task:
 
     @classmethod
     def from_arguments(cls, arguments: dict[str, Any]) -> Task:
-        """The task with the settings of the env keyword arguments (its fields' names)."""
+        """The task with the settings of the env keyword arguments (its fields' names); a
+        field the env does not take as a keyword argument keeps its default."""
         if cls.Settings is None:
             return cls()
-        return cls(cls.Settings(**{f.name: arguments[f.name] for f in fields(cls.Settings)}))
+        given = {f.name: arguments[f.name] for f in fields(cls.Settings) if f.name in arguments}
+        return cls(cls.Settings(**given))
 
     @classmethod
     def argument_names(cls) -> tuple[str, ...]:

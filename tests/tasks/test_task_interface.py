@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from exoped_env.core.checks import check_number
+from exoped_env.envs.arguments import tick_arguments
 from exoped_env.envs.exoped import ExopedEnv
 from exoped_env.envs.face import keyword_defaults, make_core
 from exoped_env.sim.observations import fields
@@ -105,3 +106,20 @@ def test_a_new_tasks_settings_are_checked_and_its_state_saved_with_the_tick():
     kept = task.pitch[0]
     core.step(np.full((2, 3), 0.5), active=np.array([False, True]))
     assert task.pitch[0] == kept  # the waiting env's row put back
+
+
+class UprightByEntryEnv(ExopedEnv):
+    """Exoped-v2 plus Upright named by its entry point: the one line a task takes."""
+
+    tasks: ClassVar = (LevelWalking, f"{__name__}:Upright", SpeedTracking)
+
+
+def test_a_task_named_by_its_entry_point_is_the_task_with_its_default_settings():
+    env = UprightByEntryEnv()
+    assert isinstance(env.core.tasks["upright"], Upright)
+    assert env.core.tasks["upright"].settings == UprightSettings()
+    env.reset(seed=0)
+    _, _, _, _, info = env.step(np.zeros(3))
+    assert info["reward_upright"] == pytest.approx(-0.5 * abs(info["pitch_deg"]))
+    with pytest.raises(ValueError, match="module:TaskClass"):
+        tick_arguments({}, [f"{__name__}:UprightSettings"])
