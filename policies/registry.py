@@ -35,10 +35,11 @@ On the command line a baseline is written ``name`` or ``name:key=value,key=value
 
 from __future__ import annotations
 
-import importlib
 import inspect
 from collections.abc import Callable
 from typing import Any, NamedTuple
+
+from gymnasium.envs.registration import load_env_creator
 
 from policies.base import BaselinePolicy, GaitContext
 from policies.libraries import DISTANCE_FILE, SPEED_MATCHED_FILE
@@ -52,9 +53,8 @@ class Baseline(NamedTuple):
     fixed: dict[str, Any] = {}
 
     def resolve(self) -> Callable[..., BaselinePolicy]:
-        """The factory itself (its module imported)."""
-        module, _, attribute = self.factory.partition(":")
-        return getattr(importlib.import_module(module), attribute)
+        """The factory itself (its module imported, as Gymnasium loads an entry point)."""
+        return load_env_creator(self.factory)
 
 
 BASELINES: dict[str, Baseline] = {

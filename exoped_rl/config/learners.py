@@ -23,6 +23,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Annotated, Any, Literal
 
+from gymnasium.envs.registration import load_env_creator
+
 from exoped_rl.config.validation import (
     ConfigError,
     Float,
@@ -77,8 +79,7 @@ class Learner:
         """The class (imported now if ``cls`` names it)."""
         if not isinstance(self.cls, str):
             return self.cls
-        module, _, name = self.cls.partition(":")
-        return getattr(importlib.import_module(module), name)
+        return load_env_creator(self.cls)  # "module:Name", as Gymnasium's entry points
 
 
 _REGISTRY: dict[str, Learner] = {}
